@@ -1,0 +1,91 @@
+"""Numerical core of fracpd_ros: fractional PD laws, plant, simulation, metrics.
+
+Depends on numpy only (no ROS), so the nodes, the simulators and the offline
+tools all run the same code.
+"""
+
+from fracpd_ros.core.controller import (
+    PAPER_MEMORY,
+    PAPER_SAMPLE_TIME_S,
+    ControllerConfig,
+    ControlOutput,
+    DerivativeSource,
+    FractionalController,
+)
+from fracpd_ros.core.errors import CoreError
+from fracpd_ros.core.gains import Gains, Law, Term, Tuning, natural_frequency
+from fracpd_ros.core.grunwald import GLFilter, gl_dc_gain, gl_derivative, gl_weights
+from fracpd_ros.core.laplace import FractionalLoop, talbot
+from fracpd_ros.core.metrics import (
+    StepMetrics,
+    TrackingMetrics,
+    step_metrics,
+    tracking_metrics,
+    tracking_metrics_from_series,
+)
+from fracpd_ros.core.plant import (
+    PAPER_FRICTION_KF,
+    PAPER_INERTIA_KGM2,
+    PAPER_TORQUE_LIMIT_NM,
+    RotorParameters,
+    RotorPlant,
+    RotorState,
+    zoh_coefficients,
+)
+from fracpd_ros.core.setpoints import (
+    Onset,
+    SetPoint,
+    SetPointSample,
+    StepSetPoint,
+    TrapezoidalProfile,
+)
+from fracpd_ros.core.simulation import (
+    SimulationResult,
+    continuous_response,
+    simulate_continuous,
+    simulate_discrete,
+    step_response,
+)
+
+__all__ = [
+    "PAPER_FRICTION_KF",
+    "PAPER_INERTIA_KGM2",
+    "PAPER_MEMORY",
+    "PAPER_SAMPLE_TIME_S",
+    "PAPER_TORQUE_LIMIT_NM",
+    "ControlOutput",
+    "ControllerConfig",
+    "CoreError",
+    "DerivativeSource",
+    "FractionalController",
+    "FractionalLoop",
+    "GLFilter",
+    "Gains",
+    "Law",
+    "Onset",
+    "RotorParameters",
+    "RotorPlant",
+    "RotorState",
+    "SetPoint",
+    "SetPointSample",
+    "SimulationResult",
+    "StepMetrics",
+    "StepSetPoint",
+    "Term",
+    "TrackingMetrics",
+    "TrapezoidalProfile",
+    "Tuning",
+    "continuous_response",
+    "gl_dc_gain",
+    "gl_derivative",
+    "gl_weights",
+    "natural_frequency",
+    "simulate_continuous",
+    "simulate_discrete",
+    "step_metrics",
+    "step_response",
+    "talbot",
+    "tracking_metrics",
+    "tracking_metrics_from_series",
+    "zoh_coefficients",
+]

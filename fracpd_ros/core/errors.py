@@ -1,0 +1,10 @@
+"""The one exception class of the numerical core."""
+
+
+class CoreError(ValueError):
+    """A value passed to the core is outside what the model admits.
+
+    Subclasses :class:`ValueError` so callers that only know the standard
+    library still catch it; the message names the parameter, the value and
+    the allowed range.
+    """
