@@ -25,6 +25,7 @@ STEP_GRID_AD = 0.01
 ENERGY_STEP_AD = 0.02
 """Step of the sample sum that defines E_s,ad for a step input (see :func:`step_metrics`)."""
 STEP_HORIZON_AD = 60.0
+_TIME_TOL_S = 1e-9
 
 
 @dataclass(frozen=True, slots=True)
@@ -129,7 +130,8 @@ class TrackingMetrics:
     e_max : float
         max |e_θ| over the run, rad.
     e_mean : float
-        Mean of |e_θ| over the samples with 0 <= t <= t_fin (the motion), rad.
+        Mean of |e_θ| over the samples of the motion (0 <= t <= t_fin for the
+        paper's trapezoid; the whole run for a step), rad.
     m_max : float
         max |M*_r| over the run, N·m.
     e_s : float
@@ -150,12 +152,13 @@ class TrackingMetrics:
 
 def tracking_metrics(result: SimulationResult) -> TrackingMetrics:
     """Table 4 indexes of a run sampled at a uniform step (see :class:`TrackingMetrics`)."""
-    if result.time_s.size == 0:
-        msg = "result: has no samples"
-        raise CoreError(msg)
-    motion = (result.time_s >= 0.0) & (result.time_s <= result.motion_end_s + 1e-12)
-    if not np.any(motion):
-        motion = np.ones_like(result.time_s, dtype=bool)
+    t = result.time_s
+    if result.motion_end_s > result.motion_start_s:
+        motion = (t >= result.motion_start_s - _TIME_TOL_S) & (
+            t <= result.motion_end_s + _TIME_TOL_S
+        )
+    else:
+        motion = np.ones_like(t, dtype=bool)  # a step: average over the whole run
     return tracking_metrics_from_series(result.error, result.command, motion)
 
 
@@ -166,8 +169,14 @@ def tracking_metrics_from_series(
     e = np.abs(np.asarray(error, dtype=np.float64))
     m = np.asarray(command, dtype=np.float64)
     window = np.asarray(motion, dtype=bool)
-    if e.shape != m.shape or e.shape != window.shape or e.ndim != 1:
+    if e.shape != m.shape or e.shape != window.shape or e.ndim != 1 or e.size == 0:
         msg = f"error {e.shape}, command {m.shape}, motion {window.shape}: must be equal 1-D shapes"
+        raise CoreError(msg)
+    if not (np.all(np.isfinite(e)) and np.all(np.isfinite(m))):
+        msg = "error, command: must all be finite"
+        raise CoreError(msg)
+    if not np.any(window):
+        msg = "motion: selects no sample to average e_mean over"
         raise CoreError(msg)
     return TrackingMetrics(
         e_max=float(np.max(e)),

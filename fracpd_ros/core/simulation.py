@@ -37,8 +37,9 @@ class SimulationResult:
         Control-law torque M in N·m (Eqs. 6–7), without friction compensation.
     command : numpy.ndarray
         Command M*_r = M + K_f ω in N·m, as sent to the drive (after saturation).
-    motion_end_s : float
-        When the set-point stops moving (t_fin for a trapezoid), s.
+    motion_start_s, motion_end_s : float
+        When the set-point starts and stops moving (0 and t_fin for the paper's
+        trapezoid; equal for a step), s.
 
     """
 
@@ -50,6 +51,7 @@ class SimulationResult:
     error: FloatArray
     control: FloatArray
     command: FloatArray
+    motion_start_s: float = field(default=0.0)
     motion_end_s: float = field(default=0.0)
 
     def __post_init__(self) -> None:
@@ -91,6 +93,9 @@ def continuous_response(
     Impulses at the onset instants are left out.
     """
     t = np.asarray(time_ad, dtype=np.float64)
+    if t.ndim != 1 or not np.all(np.isfinite(t)):
+        msg = f"time_ad: must be a one-dimensional array of finite times, got shape {t.shape}"
+        raise CoreError(msg)
     error = np.zeros_like(t)
     rate = np.zeros_like(t)
     torque = np.zeros_like(t)
@@ -162,13 +167,14 @@ def simulate_continuous(
         error,
         control,
         command,
-        motion_end_s=_motion_end(setpoint),
+        *_motion_times(setpoint),
     )
 
 
-def _motion_end(setpoint: SetPoint) -> float:
-    finite_times = [o.time_s for o in setpoint.onsets() if math.isfinite(o.time_s)]
-    return max(finite_times, default=0.0)
+def _motion_times(setpoint: SetPoint) -> tuple[float, float]:
+    """First and last onset: when the set-point starts and stops changing."""
+    times = [o.time_s for o in setpoint.onsets() if math.isfinite(o.time_s)]
+    return min(times, default=0.0), max(times, default=0.0)
 
 
 def step_response(tuning: Tuning, time_ad: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
@@ -221,8 +227,7 @@ def simulate_discrete(
     ref = setpoint.sample(t)
     controller = FractionalController(config)
     # The rotor rests where the set-point was before its first onset.
-    before = min((o.time_s for o in setpoint.onsets() if math.isfinite(o.time_s)), default=0.0)
-    rest = setpoint.sample(np.array([before - 1.0]))
+    rest = setpoint.sample(np.array([_motion_times(setpoint)[0] - 1.0]))
     plant = RotorPlant(rotor, ts, RotorState(float(rest.position[0]), 0.0))
     position = np.empty_like(t)
     velocity = np.empty_like(t)
@@ -246,5 +251,5 @@ def simulate_discrete(
         ref.position - position,
         control,
         command,
-        motion_end_s=_motion_end(setpoint),
+        *_motion_times(setpoint),
     )

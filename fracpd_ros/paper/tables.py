@@ -64,22 +64,25 @@ class Reproduction:
     printed: Tables
 
 
+def _step_rows(tunings: dict[str, Tuning], names: tuple[str, str]) -> Table:
+    rows: Table = {}
+    for key, tuning in tunings.items():
+        m = step_metrics(tuning)
+        params = {name: getattr(tuning, name) for name in names}
+        rows[key] = params | {k: getattr(m, k) for k in STEP_KEYS}
+    return rows
+
+
 def table1() -> Table:
     """Step indexes of the PD^μ sets a′…e′ (exact CTS)."""
-    rows: Table = {}
-    for key, (mu, phi, *_) in ref.TABLE1.items():
-        m = step_metrics(Tuning.pd_mu(mu=mu, phi=phi))
-        rows[key] = {"mu": mu, "phi": phi} | {k: getattr(m, k) for k in STEP_KEYS}
-    return rows
+    tunings = {k: Tuning.pd_mu(mu=v[0], phi=v[1]) for k, v in ref.TABLE1.items()}
+    return _step_rows(tunings, ("mu", "phi"))
 
 
 def table2() -> Table:
     """Step indexes of the PDD^{1/2} sets a″…e″ (exact CTS)."""
-    rows: Table = {}
-    for key, (zeta, psi, *_) in ref.TABLE2.items():
-        m = step_metrics(Tuning.pdd_half(zeta=zeta, psi=psi))
-        rows[key] = {"zeta": zeta, "psi": psi} | {k: getattr(m, k) for k in STEP_KEYS}
-    return rows
+    tunings = {k: Tuning.pdd_half(zeta=v[0], psi=v[1]) for k, v in ref.TABLE2.items()}
+    return _step_rows(tunings, ("zeta", "psi"))
 
 
 def trajectory_gains(inertia_kgm2: float = ref.TUNING_INERTIA_KGM2) -> dict[str, Gains]:

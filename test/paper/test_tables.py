@@ -33,22 +33,16 @@ def test_table3_gains(tables: Tables) -> None:
             assert t3[law][name] == pytest.approx(value, rel=5e-3), (law, name)
 
 
-def test_table4_cts(tables: Tables) -> None:
-    for law, (e_max, e_mean, m_max, e_s) in ref.TABLE4["CTS"].items():
-        row = tables["table4"]["CTS"][law]
-        assert row["e_max"] == pytest.approx(e_max, rel=0.03), law
-        assert row["m_max"] == pytest.approx(m_max, rel=0.03), law
-        assert row["e_s"] == pytest.approx(e_s, rel=0.03), law
-        assert row["e_mean"] == pytest.approx(e_mean, rel=0.15), law
+# The tolerances per model: relative, for e_max, e_mean, m_max, e_s.
+TABLE4_TOLERANCES = {"CTS": (0.03, 0.15, 0.03, 0.03), "DTS": (0.08, 0.15, 0.10, 0.08)}
 
 
-def test_table4_dts(tables: Tables) -> None:
-    for law, (e_max, e_mean, m_max, e_s) in ref.TABLE4["DTS"].items():
-        row = tables["table4"]["DTS"][law]
-        assert row["e_max"] == pytest.approx(e_max, rel=0.08), law
-        assert row["e_s"] == pytest.approx(e_s, rel=0.08), law
-        assert row["m_max"] == pytest.approx(m_max, rel=0.10), law
-        assert row["e_mean"] == pytest.approx(e_mean, rel=0.15), law
+@pytest.mark.parametrize("model", ["CTS", "DTS"])
+def test_table4(tables: Tables, model: str) -> None:
+    for law, printed in ref.TABLE4[model].items():
+        row = tables["table4"][model][law]
+        for key, value, rel in zip(ref.TABLE4_KEYS, printed, TABLE4_TOLERANCES[model], strict=True):
+            assert row[key] == pytest.approx(value, rel=rel), (law, key)
 
 
 def test_dts_reductions_of_e_max_against_pd(tables: Tables) -> None:
