@@ -16,6 +16,9 @@ HERE = Path(__file__).resolve().parent
 # finds them; with pip they land on the environment's bin/.
 CONSOLE_SCRIPTS = [
     "fracpd-paper = fracpd_ros.paper.cli:main",
+    "fracpd-maps = fracpd_ros.tuning.maps_cli:main",
+    "fracpd-tune = fracpd_ros.tuning.tune_cli:main",
+    "fracpd-bode = fracpd_ros.tuning.bode_cli:main",
 ]
 
 INSTALL_REQUIRES = [

@@ -15,11 +15,13 @@ from fracpd_ros.core.controller import (
 from fracpd_ros.core.errors import CoreError
 from fracpd_ros.core.gains import Gains, Law, Term, Tuning, natural_frequency
 from fracpd_ros.core.grunwald import GLFilter, gl_dc_gain, gl_derivative, gl_weights
-from fracpd_ros.core.laplace import FractionalLoop, talbot
+from fracpd_ros.core.laplace import FractionalLoop, LoopBatch, TermBatch, talbot
 from fracpd_ros.core.metrics import (
     StepMetrics,
+    StepMetricsBatch,
     TrackingMetrics,
     step_metrics,
+    step_metrics_batch,
     tracking_metrics,
     tracking_metrics_from_series,
 )
@@ -45,6 +47,7 @@ from fracpd_ros.core.simulation import (
     simulate_continuous,
     simulate_discrete,
     step_response,
+    step_responses,
 )
 
 __all__ = [
@@ -62,6 +65,7 @@ __all__ = [
     "GLFilter",
     "Gains",
     "Law",
+    "LoopBatch",
     "Onset",
     "RotorParameters",
     "RotorPlant",
@@ -70,8 +74,10 @@ __all__ = [
     "SetPointSample",
     "SimulationResult",
     "StepMetrics",
+    "StepMetricsBatch",
     "StepSetPoint",
     "Term",
+    "TermBatch",
     "TrackingMetrics",
     "TrapezoidalProfile",
     "Tuning",
@@ -83,7 +89,9 @@ __all__ = [
     "simulate_continuous",
     "simulate_discrete",
     "step_metrics",
+    "step_metrics_batch",
     "step_response",
+    "step_responses",
     "talbot",
     "tracking_metrics",
     "tracking_metrics_from_series",

@@ -13,15 +13,26 @@ L^{-1}[N(s)/D(s)](t) is computed as
 
 No time stepping is involved, so the fractional operators are exact; a value
 at any t > 0 costs one vectorised evaluation at ``TALBOT_NODES`` points.
+
+:class:`FractionalLoop` is one loop; :class:`LoopBatch` is many loops that
+share the orders a_i (a map over gains), through the same pole search,
+residues and contour code with a leading batch axis. What remains after the
+poles are taken out is the branch-cut integral ∫ ρ(x) e^{−xt} dx (plus real
+poles), smooth in ln t, so a batch may invert it at nodes spaced
+``REMAINDER_LOG_STEP`` in ln t and interpolate, while the pole part stays
+exact at every t.
 """
 
 from __future__ import annotations
 
+import copy
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
+from fracpd_ros.core import _checks
 from fracpd_ros.core.errors import CoreError
 from fracpd_ros.core.gains import Term
 
@@ -30,9 +41,14 @@ if TYPE_CHECKING:
 
 FloatArray = npt.NDArray[np.float64]
 ComplexArray = npt.NDArray[np.complex128]
+BoolArray = npt.NDArray[np.bool_]
+IntArray = npt.NDArray[np.intp]
 
 TALBOT_NODES = 24
 """Contour points; double precision supports about 0.6·24 ≈ 14 digits."""
+REMAINDER_LOG_STEP = 0.05
+"""Spacing in ln t of the nodes at which :meth:`LoopBatch.inverses` inverts the
+pole-free remainder before cubic interpolation (errors below 1e-6 of a unit step)."""
 
 _K = np.arange(1, TALBOT_NODES)
 _THETA = _K * np.pi / TALBOT_NODES
@@ -41,10 +57,23 @@ _CONTOUR = _THETA * (_COT + 1j)  # s(θ) / r
 _JACOBIAN = 1.0 + 1j * (_THETA + (_THETA * _COT - 1.0) * _COT)  # ds/dθ · 1/(r i)
 _POLE_IMAG_TOL = 1e-6
 _POLE_MERGE_TOL = 1e-5
+_NEAR_DOUBLE_GAP = 1e-3
+_MARGINAL_DAMPING = 1e-12
+"""A zero with Re p >= −1e-12 |p| is on the imaginary axis to rounding: not stable."""
 _NEWTON_ITERATIONS = 80
 _MAX_NUMERATOR_POWER = 3.0
-_DOUBLE_POLE_GAP = 1e-3
-"""Closer poles than this have ill-conditioned residues: left to the contour instead."""
+_MAX_ORDER = 2.0
+# Newton starts in w = log s: a grid over the principal sheet (any loop), and a
+# few points for a batch whose upper-half-plane zero is known to be unique.
+_SEARCH_STARTS = (
+    np.linspace(-4.0, 4.0, 17)[:, None] + 1j * np.linspace(0.02, np.pi - 0.02, 14)[None, :]
+).ravel()
+_FAST_STARTS = (
+    np.log([0.1, 0.5, 2.0, 8.0])[:, None] + 1j * np.array([0.8, 1.7, 2.6, 3.08])[None, :]
+).ravel()
+_FAST_NEWTON_ITERATIONS = 20
+_NO_POLE = -1.0
+"""Stands in for a pole that is not subtracted (residue 0): never on a Talbot contour."""
 
 
 def _power(s: ComplexArray, exponent: float) -> ComplexArray:
@@ -52,115 +81,184 @@ def _power(s: ComplexArray, exponent: float) -> ComplexArray:
     return np.exp(exponent * np.log(s))
 
 
-def _evaluate(terms: Sequence[Term], s: ComplexArray) -> ComplexArray:
-    total = np.zeros_like(s)
-    for term in terms:
-        total = total + term.gain * _power(s, term.order)
-    return total
-
-
-class FractionalLoop:
-    """Dimensionless closed loop D(s) = s² + 1 + Σ c_i s^{a_i}.
+@dataclass(frozen=True)
+class TermBatch:
+    """B functions Σ_i g_{b,i} s^{a_i} of s that share the powers a_i.
 
     Parameters
     ----------
-    controller_terms : sequence of Term
-        The c_i s^{a_i} of G_c,ad(s) beyond its constant 1, with orders in [0, 2]
-        (see :meth:`fracpd_ros.core.gains.Tuning.derivative_terms`).
+    orders : tuple of float
+        The powers a_i, shape ``(m,)``.
+    gains : numpy.ndarray
+        The coefficients g_{b,i}, finite, shape ``(B, m)``: row b is member b.
 
     """
 
-    def __init__(self, controller_terms: Sequence[Term]) -> None:
-        for term in controller_terms:
-            if not (np.isfinite(term.gain) and 0.0 <= term.order <= 2.0):  # noqa: PLR2004
-                msg = f"controller term {term!r}: gain must be finite, order in [0, 2]"
-                raise CoreError(msg)
-        self.controller_terms = tuple(controller_terms)
-        self.characteristic = (Term(1.0, 2.0), Term(1.0, 0.0), *self.controller_terms)
-        self._derivative = tuple(
-            Term(t.gain * t.order, t.order - 1.0) for t in self.characteristic if t.order != 0.0
-        )
-        self.poles = self._principal_zeros()
+    orders: tuple[float, ...]
+    gains: FloatArray
 
-    def controller(self, s: ComplexArray) -> ComplexArray:
-        """G_c,ad(s) = 1 + Σ c_i s^{a_i}."""
-        return 1.0 + _evaluate(self.controller_terms, s)
+    def __post_init__(self) -> None:
+        """Check the shapes and that every order and gain is finite; freeze the gains."""
+        orders = tuple(_checks.finite("order", a) for a in self.orders)
+        gains = np.array(self.gains, dtype=np.float64)
+        if gains.ndim != 2 or gains.shape[1] != len(orders):  # noqa: PLR2004
+            msg = f"gains: shape {gains.shape} must be (B, {len(orders)}) for orders {orders}"
+            raise CoreError(msg)
+        if not np.all(np.isfinite(gains)):
+            msg = "gains: must all be finite"
+            raise CoreError(msg)
+        gains.flags.writeable = False
+        object.__setattr__(self, "orders", orders)
+        object.__setattr__(self, "gains", gains)
 
-    def characteristic_value(self, s: ComplexArray) -> ComplexArray:
-        """D(s)."""
-        return _evaluate(self.characteristic, s)
+    @classmethod
+    def from_terms(cls, terms: Sequence[Term]) -> TermBatch:
+        """The batch of one member, Σ gain·s^order over ``terms``."""
+        return cls(tuple(t.order for t in terms), np.array([[t.gain for t in terms]]))
 
     @property
-    def stable(self) -> bool:
-        """No zero of D on the principal sheet with Re p >= 0."""
-        return bool(np.all(self.poles.real < 0.0))
+    def size(self) -> int:
+        """Number of members B."""
+        return int(self.gains.shape[0])
 
-    def _principal_zeros(self) -> ComplexArray:
-        """Zeros of D with |arg s| < π, by Newton's method in w = log s from a grid."""
-        real = np.linspace(-4.0, 4.0, 17)
-        imag = np.linspace(0.02, np.pi - 0.02, 14)
-        w = (real[:, None] + 1j * imag[None, :]).ravel()
-        with np.errstate(all="ignore"):
-            for _ in range(_NEWTON_ITERATIONS):
-                s = np.exp(w)
-                step = _evaluate(self.characteristic, s) / (_evaluate(self._derivative, s) * s)
-                step = np.where(np.isfinite(step), step, 0.0)
-                w = w - np.clip(step.real, -1.0, 1.0) - 1j * np.clip(step.imag, -1.0, 1.0)
+    def at(self, s: ComplexArray) -> ComplexArray:
+        """Values at ``s`` of shape ``(B, ...)``, row b with member b's gains."""
+        total = np.zeros_like(s)
+        column = (-1,) + (1,) * (s.ndim - 1)
+        for order, gain in zip(self.orders, self.gains.T, strict=True):
+            total = total + gain.reshape(column) * _power(s, order)
+        return total
+
+    def derivative(self) -> TermBatch:
+        """d/ds: g a s^{a−1} for each a ≠ 0."""
+        keep = [i for i, order in enumerate(self.orders) if order != 0.0]
+        orders = np.array(self.orders)[keep]
+        return TermBatch(tuple(orders - 1.0), self.gains[:, keep] * orders)
+
+    def shifted(self, power: float) -> TermBatch:
+        """The batch times s^power."""
+        return TermBatch(tuple(a + power for a in self.orders), self.gains)
+
+    def coefficient(self, order: float) -> FloatArray:
+        """Σ of the gains of power ``order``, shape ``(B,)``."""
+        mask = np.array([a == order for a in self.orders], dtype=bool)
+        return np.asarray(self.gains[:, mask].sum(axis=1), dtype=np.float64)
+
+    def rows(self, index: npt.ArrayLike) -> TermBatch:
+        """The members selected by ``index`` (boolean mask or integers)."""
+        return TermBatch(self.orders, self.gains[np.asarray(index)].reshape(-1, len(self.orders)))
+
+
+def _evaluate(terms: Sequence[Term], s: ComplexArray) -> ComplexArray:
+    value: ComplexArray = TermBatch.from_terms(terms).at(s[np.newaxis])[0]
+    return value
+
+
+def _check_orders(name: str, terms: TermBatch, low: float, high: float, *, high_open: bool) -> None:
+    for order in terms.orders:
+        if not (low <= order and (order < high if high_open else order <= high)):
+            bracket = ")" if high_open else "]"
+            msg = f"{name} term of order {order!r}: order must be in [{low:g}, {high:g}{bracket}"
+            raise CoreError(msg)
+
+
+def _numerator(terms: TermBatch, size: int) -> TermBatch:
+    _check_orders("numerator", terms, -1.0, _MAX_NUMERATOR_POWER, high_open=True)
+    if terms.size != size:
+        msg = f"numerator: has {terms.size} members, the loops {size}"
+        raise CoreError(msg)
+    return terms
+
+
+def _newton(
+    characteristic: TermBatch, start: ComplexArray, iterations: int
+) -> tuple[ComplexArray, BoolArray]:
+    """Newton's method for D(s) = 0 in w = log s from ``start`` of shape ``(B, K)``.
+
+    Returns the end points s and which of them are zeros with |arg s| < π.
+    """
+    derivative = characteristic.derivative()
+    w = start
+    with np.errstate(all="ignore"):
+        for _ in range(iterations):
             s = np.exp(w)
-            residual = np.abs(_evaluate(self.characteristic, s))
-        found = s[(residual < 1e-10 * (1.0 + np.abs(s) ** 2)) & (np.abs(w.imag) < np.pi)]
-        zeros: list[complex] = []
-        for root in found[np.argsort(-found.imag)]:
-            if all(abs(root - z) > _POLE_MERGE_TOL * max(1.0, abs(z)) for z in zeros):
-                zeros.append(complex(root))
-        upper = [z for z in zeros if z.imag >= 0.0]
-        both = upper + [z.conjugate() for z in upper if z.imag > _POLE_IMAG_TOL * max(1.0, abs(z))]
-        return np.array(both, dtype=np.complex128)
+            step = characteristic.at(s) / (derivative.at(s) * s)
+            step = np.where(np.isfinite(step), step, 0.0)
+            w = w - np.clip(step.real, -1.0, 1.0) - 1j * np.clip(step.imag, -1.0, 1.0)
+        s = np.exp(w)
+        residual = np.abs(characteristic.at(s))
+    return s, (residual < 1e-10 * (1.0 + np.abs(s) ** 2)) & (np.abs(w.imag) < np.pi)
 
-    def inverse(self, numerator: Sequence[Term], time: npt.ArrayLike) -> FloatArray:
-        """L^{-1}[N(s)/D(s)] at ``time`` (dimensionless), 0 for t <= 0.
 
-        N(s) = Σ n_j s^{b_j} with b_j in [-1, 3): a 1/s term contributes its
-        step n/D(0)·1(t); an s² term contributes a Dirac impulse at t = 0,
-        which is left out (only t > 0 is evaluated).
-        """
-        return self.inverses((numerator,), time)[0]
+def _principal_zeros(characteristic: TermBatch) -> ComplexArray:
+    """Zeros of one D with |arg s| < π, by Newton's method in w = log s from a grid."""
+    s, converged = _newton(characteristic, _SEARCH_STARTS[np.newaxis], _NEWTON_ITERATIONS)
+    found = s[0][converged[0]]
+    zeros: list[complex] = []
+    for root in found[np.argsort(-found.imag)]:
+        if all(abs(root - z) > _POLE_MERGE_TOL * max(1.0, abs(z)) for z in zeros):
+            zeros.append(complex(root))
+    upper = [z for z in zeros if z.imag >= 0.0]
+    both = upper + [z.conjugate() for z in upper if z.imag > _POLE_IMAG_TOL * max(1.0, abs(z))]
+    return np.array(both, dtype=np.complex128)
 
-    def inverses(
-        self, numerators: Sequence[Sequence[Term]], time: npt.ArrayLike
-    ) -> list[FloatArray]:
-        """:meth:`inverse` of several numerators at once, sharing the contour work."""
-        for numerator in numerators:
-            for term in numerator:
-                if not (-1.0 <= term.order < _MAX_NUMERATOR_POWER):
-                    msg = f"numerator term {term!r}: order must be in [-1, 3)"
-                    raise CoreError(msg)
-        t = np.asarray(time, dtype=np.float64)
-        outputs = [np.zeros_like(t) for _ in numerators]
-        positive = t > 0.0
-        if not np.any(positive):
-            return outputs
-        tp = t[positive]
-        s, weights = _talbot_grid(tp)
-        powers = _Powers(s)
-        characteristic = powers.evaluate(self.characteristic)
-        # Complex poles whose residues are well conditioned (no near-double pole).
-        poles = self.poles[np.abs(self.poles.imag) > _POLE_IMAG_TOL]
-        if poles.size and _near_double(poles):
-            poles = poles[:0]
-        pole_terms = np.exp(np.outer(tp, poles))
-        for numerator, out in zip(numerators, outputs, strict=True):
-            step = sum(term.gain for term in numerator if term.order == -1.0)
-            impulse = sum(term.gain for term in numerator if term.order == 2.0)  # noqa: PLR2004
-            residues = _evaluate(numerator, poles) / _evaluate(self._derivative, poles)
-            remainder = powers.evaluate(numerator) / characteristic - impulse - step / s
-            for pole, residue in zip(poles, residues, strict=True):
-                remainder -= residue / (s - pole)
-            value = (weights * remainder).real.sum(axis=1) + step
-            if poles.size:
-                value += (pole_terms @ residues).real
-            out[positive] = value
-        return outputs
+
+def _unique_upper_zero(characteristic: TermBatch) -> BoolArray:
+    """Members whose D has at most one zero with 0 < arg s < π (shape ``(B,)``).
+
+    With all gains >= 0 and every fractional a_i on one side of 1, Im D on the
+    cut s = r e^{±iπ} has one sign, so by the argument principle D has exactly
+    two zeros on the principal sheet (as s² does): a conjugate pair, or two
+    real ones when all the fractional gains vanish.
+    """
+    orders = np.array(characteristic.orders)
+    fractional = orders[orders != np.round(orders)]
+    one_side = bool(np.all(fractional < 1.0) or np.all(fractional > 1.0))
+    return np.asarray(one_side & np.all(characteristic.gains >= 0.0, axis=1), dtype=bool)
+
+
+def _batch_zeros(characteristic: TermBatch) -> ComplexArray:
+    """Principal-sheet zeros of each member, shape ``(B, P)`` padded with NaN.
+
+    Where the upper zero is unique (:func:`_unique_upper_zero`) and clear of
+    the real axis, a few Newton starts find it; every other member gets the
+    full grid search of :func:`_principal_zeros`.
+    """
+    size = characteristic.size
+    upper = np.full(size, np.nan, dtype=np.complex128)
+    fast = np.flatnonzero(_unique_upper_zero(characteristic))
+    if fast.size:
+        start = np.broadcast_to(_FAST_STARTS, (fast.size, _FAST_STARTS.size))
+        s, converged = _newton(characteristic.rows(fast), start, _FAST_NEWTON_ITERATIONS)
+        # A nearly double zero (a pair closer than the near-double gap) is
+        # ill-conditioned: leave it to the full search, as a single loop would.
+        hit = converged & (s.imag > np.maximum(_POLE_IMAG_TOL * np.abs(s), _NEAR_DOUBLE_GAP))
+        first = np.argmax(hit, axis=1)
+        found = hit[np.arange(fast.size), first]
+        upper[fast[found]] = s[np.arange(fast.size), first][found]
+    searched = np.flatnonzero(np.isnan(upper))
+    zeros = [_principal_zeros(characteristic.rows([b])) for b in searched]
+    poles = np.full((size, max([2, *(z.size for z in zeros)])), np.nan, dtype=np.complex128)
+    poles[:, 0] = upper
+    poles[:, 1] = upper.conjugate()
+    for b, z in zip(searched, zeros, strict=True):
+        poles[b, : z.size] = z
+    return poles
+
+
+def _is_stable(poles: ComplexArray) -> BoolArray:
+    """Members (rows of ``poles``, NaN = none) with every zero in Re s < 0."""
+    damped = poles.real < -_MARGINAL_DAMPING * np.abs(poles)
+    return np.asarray(np.all(np.isnan(poles) | damped, axis=1), dtype=bool)
+
+
+def _explicit(poles: ComplexArray) -> BoolArray:
+    """Poles whose residues are subtracted: complex, and no near-double pole in the row."""
+    candidate = np.abs(poles.imag) > _POLE_IMAG_TOL
+    pair = candidate[:, :, None] & candidate[:, None, :] & ~np.eye(poles.shape[1], dtype=bool)
+    gaps = np.abs(poles[:, :, None] - poles[:, None, :])
+    near_double = np.any(pair & (gaps < _NEAR_DOUBLE_GAP), axis=(1, 2))
+    return np.asarray(candidate & ~near_double[:, None], dtype=bool)
 
 
 class _Powers:
@@ -183,16 +281,240 @@ class _Powers:
             self._cache[order] = value
         return value
 
-    def evaluate(self, terms: Sequence[Term]) -> ComplexArray:
-        total = np.zeros_like(self._s)
-        for term in terms:
-            total += term.gain * self(term.order)
+    def combine(self, terms: TermBatch) -> ComplexArray:
+        """Σ_i g_{b,i} s^{a_i} on the grid, shape ``(B, *grid)``."""
+        total = np.zeros((terms.size, *self._s.shape), dtype=np.complex128)
+        expand = (slice(None),) + (np.newaxis,) * self._s.ndim
+        for order, gain in zip(terms.orders, terms.gains.T, strict=True):
+            total += gain[expand] * self(order)
         return total
 
 
-def _near_double(poles: ComplexArray) -> bool:
-    gaps = np.abs(poles[:, None] - poles[None, :]) + np.eye(poles.size)
-    return bool(np.any(gaps < _DOUBLE_POLE_GAP))
+def _remainders(
+    characteristic: TermBatch,
+    numerators: Sequence[TermBatch],
+    poles: ComplexArray,
+    residues: Sequence[ComplexArray],
+    time: FloatArray,
+) -> list[FloatArray]:
+    """Talbot inversion of N/D − Σ r/(s − p) − step/s − impulse, plus the step; ``(B, N)`` each."""
+    s, weights = _talbot_grid(time)
+    powers = _Powers(s)
+    characteristic_values = powers.combine(characteristic)
+    values = []
+    for numerator, numerator_residues in zip(numerators, residues, strict=True):
+        step = numerator.coefficient(-1.0)[:, None, None]
+        impulse = numerator.coefficient(2.0)[:, None, None]
+        remainder = powers.combine(numerator) / characteristic_values - impulse - step / s
+        for pole, residue in zip(poles.T, numerator_residues.T, strict=True):
+            remainder -= residue[:, None, None] / (s - pole[:, None, None])
+        values.append((weights * remainder).real.sum(axis=-1) + step[:, :, 0])
+    return values
+
+
+def _log_stencils(time: FloatArray, log_step: float) -> tuple[FloatArray, IntArray, FloatArray]:
+    """Nodes spaced ``log_step`` in ln t around ``time``, and cubic Lagrange stencils.
+
+    Returns the nodes (J,), and for each time the four node indices and weights
+    (N, 4) such that f(t) ≈ Σ weight·f(node).
+    """
+    u = np.log(time)
+    first = float(u.min()) - log_step
+    x = (u - first) / log_step
+    count = int(np.ceil(float(x.max()))) + 3
+    base = np.clip(np.floor(x).astype(np.intp), 1, count - 3)
+    f = (x - base)[:, None]
+    weights = np.hstack(
+        (
+            -f * (f - 1.0) * (f - 2.0) / 6.0,
+            (f + 1.0) * (f - 1.0) * (f - 2.0) / 2.0,
+            -(f + 1.0) * f * (f - 2.0) / 2.0,
+            (f + 1.0) * f * (f - 1.0) / 6.0,
+        )
+    )
+    nodes = np.exp(first + log_step * np.arange(count))
+    return nodes, base[:, None] + np.arange(-1, 3), weights
+
+
+def _invert(
+    characteristic: TermBatch,
+    poles: ComplexArray,
+    numerators: Sequence[TermBatch],
+    time: FloatArray,
+    log_step: float | None,
+) -> list[FloatArray]:
+    """L^{-1}[N_b/D_b](t) for t > 0 of shape (N,), per member: ``(B, N)`` per numerator.
+
+    The pole part is exact at every t; the remainder is inverted at every t
+    (``log_step`` None) or at log-spaced nodes and interpolated.
+    """
+    derivative = characteristic.derivative()
+    explicit = _explicit(poles)
+    subtracted = np.where(explicit, poles, _NO_POLE)
+    residues = [
+        np.where(explicit, numerator.at(subtracted) / derivative.at(subtracted), 0.0)
+        for numerator in numerators
+    ]
+    if log_step is None:
+        remainders = _remainders(characteristic, numerators, subtracted, residues, time)
+    else:
+        nodes, index, weights = _log_stencils(time, log_step)
+        at_nodes = _remainders(characteristic, numerators, subtracted, residues, nodes)
+        remainders = [np.einsum("bnk,nk->bn", r[:, index], weights) for r in at_nodes]
+    pole_terms = np.exp(subtracted[:, :, None] * time[None, None, :])
+    values = []
+    for remainder, numerator_residues in zip(remainders, residues, strict=True):
+        pole_part = np.zeros(remainder.shape, dtype=np.complex128)
+        for terms, residue in zip(pole_terms.transpose(1, 0, 2), numerator_residues.T, strict=True):
+            pole_part += terms * residue[:, None]
+        values.append(remainder + pole_part.real)
+    return values
+
+
+def _times(time: npt.ArrayLike) -> tuple[FloatArray, BoolArray]:
+    t = np.asarray(time, dtype=np.float64)
+    return t, t > 0.0
+
+
+class FractionalLoop:
+    """Dimensionless closed loop D(s) = s² + 1 + Σ c_i s^{a_i}.
+
+    Parameters
+    ----------
+    controller_terms : sequence of Term
+        The c_i s^{a_i} of G_c,ad(s) beyond its constant 1, with orders in [0, 2]
+        (see :meth:`fracpd_ros.core.gains.Tuning.derivative_terms`).
+
+    """
+
+    def __init__(self, controller_terms: Sequence[Term]) -> None:
+        for term in controller_terms:
+            if not (np.isfinite(term.gain) and 0.0 <= term.order <= _MAX_ORDER):
+                msg = f"controller term {term!r}: gain must be finite, order in [0, 2]"
+                raise CoreError(msg)
+        self.controller_terms = tuple(controller_terms)
+        self.characteristic = (Term(1.0, 2.0), Term(1.0, 0.0), *self.controller_terms)
+        self._characteristic = TermBatch.from_terms(self.characteristic)
+        self.poles = _principal_zeros(self._characteristic)
+
+    def controller(self, s: ComplexArray) -> ComplexArray:
+        """G_c,ad(s) = 1 + Σ c_i s^{a_i}."""
+        return 1.0 + _evaluate(self.controller_terms, s)
+
+    def characteristic_value(self, s: ComplexArray) -> ComplexArray:
+        """D(s)."""
+        return _evaluate(self.characteristic, s)
+
+    @property
+    def stable(self) -> bool:
+        """No zero of D on the principal sheet with Re p >= 0 (to rounding, −1e-12 |p|)."""
+        return bool(_is_stable(self.poles[np.newaxis])[0])
+
+    def inverse(self, numerator: Sequence[Term], time: npt.ArrayLike) -> FloatArray:
+        """L^{-1}[N(s)/D(s)] at ``time`` (dimensionless), 0 for t <= 0.
+
+        N(s) = Σ n_j s^{b_j} with b_j in [-1, 3): a 1/s term contributes its
+        step n/D(0)·1(t); an s² term contributes a Dirac impulse at t = 0,
+        which is left out (only t > 0 is evaluated).
+        """
+        return self.inverses((numerator,), time)[0]
+
+    def inverses(
+        self, numerators: Sequence[Sequence[Term]], time: npt.ArrayLike
+    ) -> list[FloatArray]:
+        """:meth:`inverse` of several numerators at once, sharing the contour work."""
+        batches = [_numerator(TermBatch.from_terms(n), 1) for n in numerators]
+        t, positive = _times(time)
+        outputs = [np.zeros_like(t) for _ in numerators]
+        if not np.any(positive):
+            return outputs
+        values = _invert(self._characteristic, self.poles[np.newaxis], batches, t[positive], None)
+        for out, value in zip(outputs, values, strict=True):
+            out[positive] = value[0]
+        return outputs
+
+
+class LoopBatch:
+    """B dimensionless loops D_b(s) = s² + 1 + Σ_i c_{b,i} s^{a_i} that share the a_i.
+
+    The batched form of :class:`FractionalLoop` (same pole search, residues
+    and contour), for maps and searches over gains.
+
+    Parameters
+    ----------
+    controller : TermBatch
+        The c_{b,i} s^{a_i} of each member's G_c,ad(s) beyond its constant 1,
+        orders in [0, 2].
+
+    """
+
+    def __init__(self, controller: TermBatch) -> None:
+        _check_orders("controller", controller, 0.0, _MAX_ORDER, high_open=False)
+        self.controller = controller
+        ones = np.ones((controller.size, 2))
+        self.characteristic = TermBatch(
+            (2.0, 0.0, *controller.orders), np.hstack((ones, controller.gains))
+        )
+        self.poles = _batch_zeros(self.characteristic)
+        """Principal-sheet zeros of each D_b, shape ``(B, P)``, NaN-padded."""
+
+    @property
+    def size(self) -> int:
+        """Number of loops B."""
+        return self.controller.size
+
+    @property
+    def stable(self) -> BoolArray:
+        """Per loop, as :attr:`FractionalLoop.stable`, shape ``(B,)``."""
+        return _is_stable(self.poles)
+
+    def rows(self, index: npt.ArrayLike) -> LoopBatch:
+        """The loops selected by ``index`` (boolean mask or integers), poles kept."""
+        subset = copy.copy(self)
+        subset.controller = self.controller.rows(index)
+        subset.characteristic = self.characteristic.rows(index)
+        subset.poles = self.poles[np.asarray(index)].reshape(subset.size, -1)
+        return subset
+
+    def inverses(
+        self,
+        numerators: Sequence[TermBatch],
+        time: npt.ArrayLike,
+        *,
+        log_step: float | None = REMAINDER_LOG_STEP,
+    ) -> list[FloatArray]:
+        """L^{-1}[N_b(s)/D_b(s)] at ``time`` (dimensionless) for each loop, 0 for t <= 0.
+
+        Parameters
+        ----------
+        numerators : sequence of TermBatch
+            Each with B members and orders in [-1, 3), as in
+            :meth:`FractionalLoop.inverse`.
+        time : array_like
+            Dimensionless times, shape ``(N,)``.
+        log_step : float or None
+            Spacing in ln t of the nodes at which the pole-free remainder is
+            inverted and then interpolated (cubic); None inverts it at every t.
+
+        Returns
+        -------
+        list of numpy.ndarray
+            One ``(B, N)`` array per numerator.
+
+        """
+        batches = [_numerator(n, self.size) for n in numerators]
+        step = None if log_step is None else _checks.positive("log_step", log_step)
+        t, positive = _times(time)
+        if t.ndim != 1:
+            msg = f"time: must be one-dimensional, got shape {t.shape}"
+            raise CoreError(msg)
+        outputs = [np.zeros((self.size, t.size)) for _ in numerators]
+        if not np.any(positive):
+            return outputs
+        values = _invert(self.characteristic, self.poles, batches, t[positive], step)
+        for out, value in zip(outputs, values, strict=True):
+            out[:, positive] = value
+        return outputs
 
 
 def _talbot_grid(time: FloatArray) -> tuple[ComplexArray, ComplexArray]:

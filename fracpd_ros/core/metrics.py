@@ -10,13 +10,16 @@ import numpy.typing as npt
 
 from fracpd_ros.core import _checks
 from fracpd_ros.core.errors import CoreError
-from fracpd_ros.core.laplace import FractionalLoop
-from fracpd_ros.core.simulation import SimulationResult, step_response
+from fracpd_ros.core.laplace import FractionalLoop, LoopBatch, TermBatch
+from fracpd_ros.core.simulation import SimulationResult, step_response, step_responses
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
     from fracpd_ros.core.gains import Tuning
 
 FloatArray = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
 
 SETTLING_BAND = 0.02
 RISE_LOW, RISE_HIGH = 0.1, 0.9
@@ -25,6 +28,7 @@ STEP_GRID_AD = 0.01
 ENERGY_STEP_AD = 0.02
 """Step of the sample sum that defines E_s,ad for a step input (see :func:`step_metrics`)."""
 STEP_HORIZON_AD = 60.0
+_FLOAT_FIELDS = ("settling_time", "rise_time", "overshoot_pct", "settling_energy")
 _TIME_TOL_S = 1e-9
 
 
@@ -57,24 +61,117 @@ class StepMetrics:
     settled: bool
 
 
-def _first_crossing(t: FloatArray, y: FloatArray, level: float) -> float:
-    above = np.nonzero(y >= level)[0]
-    if above.size == 0 or above[0] == 0:
-        return float("nan")
-    k = int(above[0])
-    return float(t[k - 1] + (level - y[k - 1]) * (t[k] - t[k - 1]) / (y[k] - y[k - 1]))
+@dataclass(frozen=True)
+class StepMetricsBatch:
+    """:class:`StepMetrics` of B gain sets as arrays of shape ``(B,)``; NaN where undefined.
+
+    Attributes
+    ----------
+    settling_time, rise_time, overshoot_pct, settling_energy : numpy.ndarray
+        As in :class:`StepMetrics`, float.
+    stable, settled : numpy.ndarray
+        As in :class:`StepMetrics`, bool.
+
+    """
+
+    settling_time: FloatArray
+    rise_time: FloatArray
+    overshoot_pct: FloatArray
+    settling_energy: FloatArray
+    stable: BoolArray
+    settled: BoolArray
+
+    def __post_init__(self) -> None:
+        """Check that all six are one-dimensional of one length; freeze them."""
+        size = np.asarray(self.settling_time).shape
+        for name in _FLOAT_FIELDS:
+            self._freeze(name, np.asarray(getattr(self, name), dtype=np.float64), size)
+        for name in ("stable", "settled"):
+            self._freeze(name, np.asarray(getattr(self, name), dtype=bool), size)
+
+    def _freeze(self, name: str, value: npt.NDArray[np.generic], size: tuple[int, ...]) -> None:
+        if value.ndim != 1 or value.shape != size:
+            msg = f"{name}: shape {value.shape} does not match settling_time {size}"
+            raise CoreError(msg)
+        value = value.copy()
+        value.flags.writeable = False
+        object.__setattr__(self, name, value)
+
+    def __len__(self) -> int:
+        """Number of gain sets B."""
+        return int(self.settling_time.size)
+
+    @classmethod
+    def concatenate(cls, batches: Sequence[StepMetricsBatch]) -> StepMetricsBatch:
+        """The gain sets of ``batches`` one after the other."""
+        if len(batches) == 0:
+            msg = "batches: must hold at least one StepMetricsBatch"
+            raise CoreError(msg)
+        return cls(
+            **{
+                name: np.concatenate([getattr(b, name) for b in batches])
+                for name in (*_FLOAT_FIELDS, "stable", "settled")
+            }
+        )
+
+    def __getitem__(self, index: int) -> StepMetrics:
+        """The indexes of gain set ``index``."""
+        return StepMetrics(
+            settling_time=float(self.settling_time[index]),
+            rise_time=float(self.rise_time[index]),
+            overshoot_pct=float(self.overshoot_pct[index]),
+            settling_energy=float(self.settling_energy[index]),
+            stable=bool(self.stable[index]),
+            settled=bool(self.settled[index]),
+        )
 
 
-def _settling_time(t: FloatArray, y: FloatArray, band: float) -> float:
-    outside = np.nonzero(np.abs(y - 1.0) > band)[0]
-    if outside.size == 0:
-        return 0.0
-    k = int(outside[-1])
-    if k + 1 >= t.size:
-        return float("nan")
+def _first_crossings(t: FloatArray, y: FloatArray, level: float) -> FloatArray:
+    """Per row of y (B, N): first time y >= ``level``, interpolated; NaN if none or at t[0]."""
+    above = y >= level
+    rows = np.arange(y.shape[0])
+    k = np.argmax(above, axis=1)
+    found = above[rows, k] & (k > 0)
+    k = np.maximum(k, 1)
+    y0, y1 = y[rows, k - 1], y[rows, k]
+    with np.errstate(divide="ignore", invalid="ignore"):  # rows without a crossing
+        crossing = t[k - 1] + (level - y0) * (t[k] - t[k - 1]) / (y1 - y0)
+    return np.where(found, crossing, np.nan)
+
+
+def _settling_times(t: FloatArray, y: FloatArray, band: float) -> FloatArray:
+    """Per row of y (B, N): last time |y − 1| > ``band``, interpolated; NaN if still outside."""
+    outside = np.abs(y - 1.0) > band
+    rows = np.arange(y.shape[0])
+    last = t.size - 1 - np.argmax(outside[:, ::-1], axis=1)
+    k = np.minimum(last, t.size - 2)
     # Interpolate where |y − 1| re-enters the band between samples k and k+1.
-    d0, d1 = abs(y[k] - 1.0), abs(y[k + 1] - 1.0)
-    return float(t[k] + (d0 - band) * (t[k + 1] - t[k]) / (d0 - d1))
+    d0, d1 = np.abs(y[rows, k] - 1.0), np.abs(y[rows, k + 1] - 1.0)
+    with np.errstate(divide="ignore", invalid="ignore"):  # rows that never leave the band
+        entry = t[k] + (d0 - band) * (t[k + 1] - t[k]) / (d0 - d1)
+    inside_at_end = last + 1 < t.size
+    return np.where(outside[rows, last], np.where(inside_at_end, entry, np.nan), 0.0)
+
+
+def _step_grid(horizon_ad: float) -> FloatArray:
+    return np.arange(1, round(horizon_ad / STEP_GRID_AD) + 1, dtype=np.float64) * STEP_GRID_AD
+
+
+def _indexes(t: FloatArray, theta: FloatArray, torque: FloatArray) -> StepMetricsBatch:
+    """Indexes of stable responses θ_ad, M_ad sampled on ``t`` = k·STEP_GRID_AD, rows (B, N)."""
+    stride = round(ENERGY_STEP_AD / STEP_GRID_AD)
+    settling = _settling_times(t, theta, SETTLING_BAND)
+    settled = np.isfinite(settling)
+    energy = ENERGY_STEP_AD * np.sum(torque[:, stride - 1 :: stride] ** 2, axis=1)
+    rise = _first_crossings(t, theta, RISE_HIGH) - _first_crossings(t, theta, RISE_LOW)
+    return StepMetricsBatch(
+        settling_time=settling,
+        rise_time=rise,
+        overshoot_pct=np.maximum(0.0, np.max(theta, axis=1) - 1.0) * 100.0,
+        settling_energy=np.where(settled, energy, np.nan),
+        stable=np.ones(theta.shape[0], dtype=bool),
+        settled=settled,
+    )
 
 
 def step_metrics(tuning: Tuning, horizon_ad: float = STEP_HORIZON_AD) -> StepMetrics:
@@ -105,20 +202,60 @@ def step_metrics(tuning: Tuning, horizon_ad: float = STEP_HORIZON_AD) -> StepMet
     nan = float("nan")
     if not stable:
         return StepMetrics(nan, nan, nan, nan, stable=False, settled=False)
-    t = np.arange(1, round(horizon / STEP_GRID_AD) + 1, dtype=np.float64) * STEP_GRID_AD
+    t = _step_grid(horizon)
     y, torque_grid = step_response(tuning, t)
-    stride = round(ENERGY_STEP_AD / STEP_GRID_AD)
-    torque = torque_grid[stride - 1 :: stride]
-    settling = _settling_time(t, y, SETTLING_BAND)
-    settled = bool(np.isfinite(settling))
-    return StepMetrics(
-        settling_time=settling,
-        rise_time=_first_crossing(t, y, RISE_HIGH) - _first_crossing(t, y, RISE_LOW),
-        overshoot_pct=max(0.0, float(np.max(y)) - 1.0) * 100.0,
-        settling_energy=float(ENERGY_STEP_AD * np.sum(torque**2)) if settled else nan,
-        stable=True,
-        settled=settled,
-    )
+    return _indexes(t, y[np.newaxis], torque_grid[np.newaxis])[0]
+
+
+_BATCH_ROWS = 128
+"""Gain sets inverted together: bounds the (rows × contour nodes) work arrays."""
+
+
+def step_metrics_batch(
+    tunings: Sequence[Tuning], horizon_ad: float = STEP_HORIZON_AD
+) -> StepMetricsBatch:
+    """:func:`step_metrics` of many gain sets, batched over sets with the same orders.
+
+    Same definitions, grid and horizon; the exact CTS responses come from
+    :class:`~fracpd_ros.core.laplace.LoopBatch` (explicit poles at every sample,
+    the smooth branch-cut remainder interpolated in ln t), which agree with
+    :func:`step_metrics` within 1e-6 in θ_ad.
+
+    Parameters
+    ----------
+    tunings : sequence of Tuning
+        The gain sets, at least one; any mix of laws and orders.
+    horizon_ad : float
+        Dimensionless simulated time, > 0.
+
+    """
+    horizon = _checks.positive("horizon_ad", horizon_ad)
+    if len(tunings) == 0:
+        msg = "tunings: must hold at least one Tuning"
+        raise CoreError(msg)
+    t = _step_grid(horizon)
+    size = len(tunings)
+    columns = {name: np.full(size, np.nan) for name in _FLOAT_FIELDS}
+    stable = np.zeros(size, dtype=bool)
+    settled = np.zeros(size, dtype=bool)
+    groups: dict[tuple[float, ...], list[int]] = {}
+    for i, tuning in enumerate(tunings):
+        groups.setdefault(tuple(term.order for term in tuning.derivative_terms()), []).append(i)
+    for orders, members in groups.items():
+        for start in range(0, len(members), _BATCH_ROWS):
+            rows = np.array(members[start : start + _BATCH_ROWS])
+            gains = [[term.gain for term in tunings[i].derivative_terms()] for i in rows]
+            loop = LoopBatch(TermBatch(orders, np.array(gains)))
+            ok = loop.stable
+            stable[rows] = ok
+            if not np.any(ok):
+                continue
+            theta, torque = step_responses(loop.rows(ok), t)
+            found = _indexes(t, theta, torque)
+            for name in _FLOAT_FIELDS:
+                columns[name][rows[ok]] = getattr(found, name)
+            settled[rows[ok]] = found.settled
+    return StepMetricsBatch(**columns, stable=stable, settled=settled)
 
 
 @dataclass(frozen=True, slots=True)

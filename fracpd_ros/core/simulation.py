@@ -12,7 +12,7 @@ from fracpd_ros.core import _checks
 from fracpd_ros.core.controller import ControllerConfig, FractionalController
 from fracpd_ros.core.errors import CoreError
 from fracpd_ros.core.gains import Gains, Term, Tuning, natural_frequency
-from fracpd_ros.core.laplace import FractionalLoop
+from fracpd_ros.core.laplace import FractionalLoop, LoopBatch, TermBatch
 from fracpd_ros.core.plant import RotorParameters, RotorPlant, RotorState
 from fracpd_ros.core.setpoints import Onset, SetPoint
 
@@ -184,6 +184,18 @@ def step_response(tuning: Tuning, time_ad: npt.ArrayLike) -> tuple[FloatArray, F
     """
     loop = FractionalLoop(tuning.derivative_terms())
     error, _, torque = continuous_response(loop, (Onset(0.0, 1.0, 0),), time_ad)
+    return 1.0 - error, torque
+
+
+def step_responses(loop: LoopBatch, time_ad: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """:func:`step_response` of every loop of a batch: θ_ad and M_ad, each ``(B, N)``.
+
+    E = s/D(s) and M_ad = G_c,ad(s)·E (Eqs. 14–19) for a unit step; the Dirac
+    impulse of a D term at t_ad = 0 is left out of M_ad.
+    """
+    one = np.ones((loop.size, 1))
+    control = TermBatch((0.0, *loop.controller.orders), np.hstack((one, loop.controller.gains)))
+    error, torque = loop.inverses((TermBatch((1.0,), one), control.shifted(1.0)), time_ad)
     return 1.0 - error, torque
 
 
