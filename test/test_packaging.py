@@ -62,7 +62,7 @@ def test_exec_depend_is_importable(dep: str) -> None:
         if isinstance(value, type) and hasattr(type(value), "__import_type_support__")
     ]
     assert msg_types, f"{dep}.msg defines no message types"
-    check_for_type_support(msg_types[0])  # type: ignore[no-untyped-call]  # untyped in rclpy
+    check_for_type_support(msg_types[0])
 
 
 def test_console_scripts_on_venv_path() -> None:
