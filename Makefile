@@ -50,8 +50,13 @@ pytest: venv
 
 test: lint typecheck pytest
 
+# One run directory per demo: a bag per law, the table and figures computed from them.
+RUN_DIR ?= runs/$(shell date +%Y%m%d-%H%M%S)
+
 demo: venv
-	$(VBIN)/fracpd-paper $(DEMO_ARGS)
+	$(VBIN)/fracpd-bringup --bag $(RUN_DIR) $(DEMO_ARGS)
+	$(VBIN)/fracpd-analyze $(RUN_DIR)/pd $(RUN_DIR)/pd_mu $(RUN_DIR)/pdd_half \
+	    --json $(RUN_DIR)/table4.json --plots $(RUN_DIR)/figures --csv $(RUN_DIR)/csv
 
 bench: venv
 	@shopt -s nullglob; for script in bench/*.py; do \

@@ -19,6 +19,13 @@ CONSOLE_SCRIPTS = [
     "fracpd-maps = fracpd_ros.tuning.maps_cli:main",
     "fracpd-tune = fracpd_ros.tuning.tune_cli:main",
     "fracpd-bode = fracpd_ros.tuning.bode_cli:main",
+    "controller_node = fracpd_ros.nodes.controller_node:main",
+    "rotor_sim_node = fracpd_ros.nodes.rotor_sim_node:main",
+    "trajectory_node = fracpd_ros.nodes.trajectory_node:main",
+    "loop_monitor_node = fracpd_ros.nodes.loop_monitor_node:main",
+    "fracpd-bringup = fracpd_ros.bringup:main",
+    "recorder_node = fracpd_ros.nodes.recorder_node:main",
+    "fracpd-analyze = fracpd_ros.bag.analyze_cli:main",
 ]
 
 INSTALL_REQUIRES = [

@@ -44,6 +44,8 @@ class ControlOutput(NamedTuple):
     """Friction compensation K_f ω."""
     saturated: bool
     """Whether ``effort`` was clamped to the limit."""
+    transfer: float = 0.0
+    """Bumpless-transfer offset in ``unsaturated`` (0 except just after a retune)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -116,11 +118,19 @@ class FractionalController:
         "_kf",
         "_kp",
         "_limit",
+        "_transfer_from",
+        "_transfer_left",
+        "_transfer_offset",
+        "_transfer_samples",
     )
 
     def __init__(self, config: ControllerConfig) -> None:
         self._difference: GLFilter | None = None
         self._fractional: GLFilter | None = None
+        self._transfer_from: FractionalController | None = None
+        self._transfer_offset = 0.0
+        self._transfer_left = 0
+        self._transfer_samples = 0
         self._configure(config)
 
     @property
@@ -154,15 +164,58 @@ class FractionalController:
         if self._difference is not None and old_difference is not None:
             self._difference.reset(old_difference)
 
-    def reconfigure(self, config: ControllerConfig) -> None:
-        """Switch to ``config`` keeping the memory of past errors."""
+    def reconfigure(self, config: ControllerConfig, *, transfer_samples: int = 0) -> None:
+        """Switch to ``config`` keeping the memory of past errors.
+
+        The filters hold past errors, which do not depend on the law: a filter
+        that both laws have (D^{1/2} or D^μ, the difference) keeps its samples,
+        up to the new memory length n; a filter the old law lacked starts at rest.
+
+        Parameters
+        ----------
+        config : ControllerConfig
+            The new law, gains, sampling, compensation and limit.
+        transfer_samples : int
+            N >= 0. With N >= 1 the switch is bumpless: at the next update the
+            previous law is evaluated on the same sample too, and the offset
+            Δ = (previous − new) unsaturated command is added to the new law's
+            output as Δ·(N − j)/N at the j-th update after the switch, j = 0 … N−1,
+            so the first command equals the previous law's and the difference
+            fades out linearly over N samples (N·Ts seconds). With N = 0 (default)
+            the new law applies at once and any fade in progress is dropped.
+
+        """
+        _checks.count("transfer_samples", transfer_samples, low=0)
+        previous = self._copy() if transfer_samples else None
         self._configure(config)
+        self._transfer_from = previous
+        self._transfer_samples = transfer_samples
+        self._transfer_left = 0
+        self._transfer_offset = 0.0
+
+    def _copy(self) -> FractionalController:
+        """An independent controller in the same state (filters, fade in progress)."""
+        clone = FractionalController(self._config)
+        for mine, theirs in (
+            (self._fractional, clone._fractional),
+            (self._difference, clone._difference),
+        ):
+            if mine is not None and theirs is not None:
+                theirs.reset(mine.history())
+        clone._transfer_from = self._transfer_from
+        clone._transfer_offset = self._transfer_offset
+        clone._transfer_left = self._transfer_left
+        clone._transfer_samples = self._transfer_samples
+        return clone
 
     def reset(self) -> None:
-        """Forget all past errors (filters at rest)."""
+        """Forget all past errors (filters at rest) and any bumpless transfer in progress."""
         for gl_filter in (self._fractional, self._difference):
             if gl_filter is not None:
                 gl_filter.reset()
+        self._transfer_from = None
+        self._transfer_left = 0
+        self._transfer_offset = 0.0
 
     def update(
         self, position_ref: float, velocity_ref: float, position: float, velocity: float
@@ -210,7 +263,17 @@ class FractionalController:
         proportional = self._kp * error
         derivative = self._kd * error_rate
         friction = self._kf * velocity
-        unsaturated = proportional + derivative + fractional + friction
+        law = proportional + derivative + fractional + friction
+        transfer = 0.0
+        if self._transfer_from is not None:
+            previous = self._transfer_from.update(position_ref, velocity_ref, position, velocity)
+            self._transfer_from = None
+            self._transfer_offset = previous.unsaturated - law
+            self._transfer_left = self._transfer_samples
+        if self._transfer_left:
+            transfer = self._transfer_offset * self._transfer_left / self._transfer_samples
+            self._transfer_left -= 1
+        unsaturated = law + transfer
         if not isfinite(unsaturated):
             msg = f"update: command {unsaturated!r} is not finite (error {error!r})"
             raise CoreError(msg)
@@ -225,4 +288,5 @@ class FractionalController:
             fractional,
             friction,
             effort != unsaturated,
+            transfer,
         )

@@ -1,0 +1,195 @@
+"""ROS plumbing shared by the nodes: QoS, parameter declaration, stamps, diagnostics, main loop."""
+
+from __future__ import annotations
+
+import sys
+from typing import TYPE_CHECKING, Final, Protocol, runtime_checkable
+
+import rclpy
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.logging import get_logger
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.utilities import try_shutdown
+
+from fracpd_ros.core import CoreError
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Mapping
+
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+
+    from fracpd_ros.core.joint_control import HealthReport
+    from fracpd_ros.core.parameters import ParameterSpec, ParameterValue
+
+NS_PER_S: Final = 1_000_000_000
+
+LOG_THROTTLE_S: Final = 1.0
+"""Shortest interval between two log lines about the same kind of rejected input, s."""
+
+PUBLISHER_QOS: Final = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""Every publisher: reliable, keep-last 1 (what ros2_control, bridges and recorders accept)."""
+CONTROL_QOS: Final = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.BEST_EFFORT,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""Control-path subscriptions (joint states, effort commands): best effort, keep-last 1."""
+GOAL_QOS: Final = PUBLISHER_QOS
+"""Trajectory subscription: reliable keep-last 1 (a goal is sent once; the newest wins)."""
+
+DIAGNOSTICS_PERIOD_S: Final = 1.0
+UNCONVERTIBLE: Final = "Unable to convert call argument"
+"""pybind11's message when rclpy's take cannot convert a received sample."""
+STEADY: Final = ClockType.STEADY_TIME
+
+
+def steady_clock() -> Clock:
+    """A monotonic clock for timers that must run whatever ROS time does (e.g. before /clock)."""
+    return Clock(clock_type=STEADY)
+
+
+def declare(node: Node, specs: tuple[ParameterSpec, ...]) -> dict[str, ParameterValue]:
+    """Declare ``specs`` on ``node`` with descriptors; the values in force (overrides applied)."""
+    for spec in specs:
+        descriptor = ParameterDescriptor(description=spec.description, read_only=spec.read_only)
+        if spec.low is not None and spec.high is not None:
+            if isinstance(spec.default, int) and not isinstance(spec.default, bool):
+                descriptor.integer_range = [
+                    IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)
+                ]
+            else:
+                descriptor.floating_point_range = [
+                    FloatingPointRange(from_value=spec.low, to_value=spec.high, step=0.0)
+                ]
+        default = list(spec.default) if isinstance(spec.default, tuple) else spec.default
+        node.declare_parameter(spec.name, default, descriptor)
+    return current_values(node, specs)
+
+
+def current_values(
+    node: Node, specs: tuple[ParameterSpec, ...], changes: list[Parameter] | None = None
+) -> dict[str, ParameterValue]:
+    """The node's values of ``specs``, with ``changes`` (a pending set) applied on top."""
+    values: dict[str, ParameterValue] = {
+        spec.name: _plain(node.get_parameter(spec.name).value) for spec in specs
+    }
+    for parameter in changes or ():
+        values[parameter.name] = _plain(parameter.value)
+    return values
+
+
+def _plain(value: object) -> ParameterValue:
+    if isinstance(value, bool | int | float | str):
+        return value
+    return tuple(str(v) for v in value)  # type: ignore[attr-defined]  # string arrays
+
+
+def validate_set(
+    node: Node,
+    specs: tuple[ParameterSpec, ...],
+    validate: Callable[[Mapping[str, ParameterValue]], object],
+    changes: list[Parameter],
+) -> SetParametersResult:
+    """On-set callback body: judge the whole set the change would leave; reject with the reason."""
+    try:
+        validate(current_values(node, specs, changes))
+    except CoreError as exc:
+        return SetParametersResult(successful=False, reason=str(exc))
+    return SetParametersResult(successful=True)
+
+
+def stamp_ns(stamp: Time) -> int:
+    """A ``builtin_interfaces/Time`` as integer nanoseconds."""
+    return int(stamp.sec) * NS_PER_S + int(stamp.nanosec)
+
+
+def stamp_msg(nanoseconds: int) -> Time:
+    """Integer nanoseconds as a ``builtin_interfaces/Time``."""
+    sec, nanosec = divmod(nanoseconds, NS_PER_S)
+    return Time(sec=sec, nanosec=nanosec)
+
+
+def diagnostics(node: Node, hardware_id: str, report: HealthReport) -> DiagnosticArray:
+    """A one-status ``/diagnostics`` message named after the node."""
+    status = DiagnosticStatus(
+        level=bytes([int(report.level)]),
+        name=f"{node.get_name()}: loop",
+        message=report.message,
+        hardware_id=hardware_id,
+        values=[KeyValue(key=k, value=v) for k, v in report.values],
+    )
+    message = DiagnosticArray(status=[status])
+    message.header.stamp = node.get_clock().now().to_msg()
+    return message
+
+
+@runtime_checkable
+class Finishing(Protocol):
+    """A node that can be done with its job (then :func:`run` returns)."""
+
+    @property
+    def finished(self) -> bool:
+        """Whether the job is done."""
+        ...
+
+
+def run(name: str, factory: Callable[[], Node], args: list[str] | None) -> int:
+    """Create and spin one node until SIGINT/SIGTERM (or it is :class:`Finishing`); the status.
+
+    Start-up errors (invalid parameters) are printed as one line and give 1;
+    a signal ends the spin through ``ExternalShutdownException`` (rclpy's
+    handlers shut the context down) and gives 0, without a traceback.
+    """
+    rclpy.init(args=args)
+    try:
+        node = factory()
+    except (CoreError, ParameterException, ValueError) as exc:
+        sys.stderr.write(f"{name}: {exc}\n")
+        try_shutdown()
+        return 1
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    log = get_logger(name)
+    job = node if isinstance(node, Finishing) else None
+    try:
+        while executor.context.ok() and not (job is not None and job.finished):
+            try:
+                executor.spin_once()
+            except RuntimeError as exc:
+                # rclpy raises this when a received sample does not convert to a
+                # Python message (e.g. a string that is not UTF-8): drop it, go on.
+                if not executor.context.ok() or UNCONVERTIBLE not in str(exc):
+                    raise
+                # rclpy's logger takes one message string (no %-args, no traceback).
+                log.error(f"dropped a message rclpy could not convert: {exc}")  # noqa: G004, TRY400
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Exception:
+        # rclpy's signal handler shuts the context down from another thread, so a
+        # callback running at that moment fails on the invalid context (RCLError
+        # from a publish or a wait set): that is the same clean stop.
+        if executor.context.ok():
+            raise
+    finally:
+        executor.remove_node(node)
+        node.destroy_node()
+        try_shutdown()
+    return 0

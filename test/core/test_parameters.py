@@ -1,0 +1,147 @@
+import pytest
+from numpy.testing import assert_allclose
+
+from fracpd_ros.core import CoreError, Gains, Law, StepSetPoint, TrapezoidalProfile
+from fracpd_ros.core.parameters import (
+    CONTROLLER_PARAMETERS,
+    MONITOR_PARAMETERS,
+    SIMULATOR_PARAMETERS,
+    TRAJECTORY_PARAMETERS,
+    CommandType,
+    Mode,
+    ParameterValue,
+    controller_settings,
+    defaults,
+    monitor_settings,
+    simulator_settings,
+    trajectory_settings,
+)
+from fracpd_ros.paper import reference
+
+
+def controller(**changes: ParameterValue) -> dict[str, ParameterValue]:
+    return defaults(CONTROLLER_PARAMETERS) | changes
+
+
+def test_the_defaults_are_the_paper_set_up() -> None:
+    settings = controller_settings(defaults(CONTROLLER_PARAMETERS))
+    table3 = reference.TABLE3_GAINS["pdd_half"]
+    assert settings.config.gains == Gains.pdd_half(table3["Kp"], table3["Kd"], table3["Khd"])
+    assert settings.config.sample_time_s == 0.006
+    assert settings.config.memory == 6
+    assert settings.config.friction_kf == 1.45e-3
+    assert settings.config.effort_limit == 3.4
+    assert (settings.mode, settings.command_type) == (
+        Mode.REALTIME,
+        CommandType.FLOAT64_MULTI_ARRAY,
+    )
+    assert settings.joints == ("rotor",)
+    pd_mu = controller_settings(controller(law="pd_mu")).config.gains
+    assert (pd_mu.kfd, pd_mu.mu) == (reference.TABLE3_GAINS["pd_mu"]["Kfd"], 0.8)
+
+
+def test_each_law_takes_only_its_own_gains() -> None:
+    # kd, khd, kfd, mu all set: each law uses its own and ignores the rest.
+    values = controller(kd=0.04, khd=0.2, kfd=0.3, mu=0.7)
+    assert controller_settings(values | {"law": "pd"}).config.gains == Gains.pd(0.25, 0.04)
+    assert controller_settings(values | {"law": "pd_mu"}).config.gains == Gains.pd_mu(
+        0.25, 0.3, 0.7
+    )
+    pdd = controller_settings(values | {"law": "pdd_half"}).config.gains
+    assert pdd == Gains.pdd_half(0.25, 0.04, 0.2)
+
+
+def test_the_dimensionless_form_gives_table_3_eqs_11_to_13() -> None:
+    for law, tuning in reference.TRAJECTORY_TUNINGS.items():
+        values = controller(
+            law=law,
+            gain_form="dimensionless",
+            zeta=tuning.zeta,
+            psi=tuning.psi,
+            phi=tuning.phi,
+            mu=tuning.mu,
+            inertia=reference.TUNING_INERTIA_KGM2,
+        )
+        gains = controller_settings(values).config.gains
+        for name, printed in reference.TABLE3_GAINS[law].items():
+            assert_allclose(getattr(gains, name.lower()), printed, rtol=5e-3)
+
+
+@pytest.mark.parametrize(
+    ("changes", "match"),
+    [
+        ({"kp": 0.0}, r"kp=0.0: must be in \(0, inf\)"),
+        ({"law": "pid"}, "law='pid': must be one of pd, pd_mu, pdd_half"),
+        ({"law": "pd_mu", "mu": 2.5}, r"mu=2.5: must be in \[0, 2\]"),
+        ({"memory": 0}, "memory=0: must be an integer >= 1"),
+        ({"memory": 2.5}, "memory=2.5: must be an integer"),
+        ({"effort_limit": 0.0}, "effort_limit=0.0"),
+        ({"state_timeout": -1.0}, "state_timeout=-1.0"),
+        ({"mode": "fast"}, "mode='fast': must be one of realtime, lockstep"),
+        ({"command_type": "twist"}, "command_type='twist'"),
+        ({"derivative_source": "guess"}, "derivative_source='guess'"),
+        ({"joints": ("a", "a")}, "joints=.*distinct"),
+        ({"joints": ()}, "joints=.*one or more"),
+        ({"gain_form": "dimensionless", "inertia": 0.0}, "inertia=0.0"),
+        ({"retune_transfer_samples": -2}, "retune_transfer_samples=-2"),
+        ({"kd": float("nan")}, "kd=nan"),
+    ],
+)
+def test_an_invalid_controller_set_names_the_parameter(
+    changes: dict[str, ParameterValue], match: str
+) -> None:
+    with pytest.raises(CoreError, match=match):
+        controller_settings(controller(**changes))
+
+
+def test_a_missing_parameter_is_named() -> None:
+    values = defaults(CONTROLLER_PARAMETERS)
+    del values["kp"]
+    with pytest.raises(CoreError, match="kp: parameter missing"):
+        controller_settings(values)
+
+
+def test_simulator_settings() -> None:
+    settings = simulator_settings(defaults(SIMULATOR_PARAMETERS))
+    assert (settings.model.rotor.inertia_kgm2, settings.model.rotor.viscous_friction) == (
+        1.04e-3,
+        1.45e-3,
+    )
+    assert settings.model.torque_limit_nm == 3.4
+    assert settings.state_period_s == pytest.approx(0.001)
+    with pytest.raises(CoreError, match=r"inertia=0\.0"):
+        simulator_settings(defaults(SIMULATOR_PARAMETERS) | {"inertia": 0.0})
+    with pytest.raises(CoreError, match=r"coulomb_friction=-1\.0"):
+        simulator_settings(defaults(SIMULATOR_PARAMETERS) | {"coulomb_friction": -1.0})
+
+
+def test_trajectory_settings() -> None:
+    settings = trajectory_settings(defaults(TRAJECTORY_PARAMETERS))
+    assert settings.setpoint == TrapezoidalProfile(0.2, 1.0, 80.0)
+    step = trajectory_settings(
+        defaults(TRAJECTORY_PARAMETERS) | {"profile": "step", "theta_r": 2.0}
+    )
+    assert step.setpoint == StepSetPoint(2.0, 0.0, 0.0)
+    with pytest.raises(CoreError, match=r"alpha=0.5: must be in \(0, 0.5\)"):
+        trajectory_settings(defaults(TRAJECTORY_PARAMETERS) | {"alpha": 0.5})
+    with pytest.raises(CoreError, match=r"t_fin=0\.0"):
+        trajectory_settings(defaults(TRAJECTORY_PARAMETERS) | {"t_fin": 0.0})
+
+
+def test_monitor_settings_need_an_output() -> None:
+    with pytest.raises(CoreError, match="output='': required"):
+        monitor_settings(defaults(MONITOR_PARAMETERS))
+    assert monitor_settings({"output": "x.json", "duration": 1.5}).duration_s == 1.5
+
+
+def test_every_spec_default_is_in_its_range() -> None:
+    for specs in (CONTROLLER_PARAMETERS, SIMULATOR_PARAMETERS, TRAJECTORY_PARAMETERS):
+        for spec in specs:
+            assert spec.description
+            if spec.low is not None and spec.high is not None:
+                assert isinstance(spec.default, int | float)
+                assert spec.low <= spec.default <= spec.high, spec.name
+
+
+def test_law_names_are_the_core_laws() -> None:
+    assert {m.value for m in Law} == set(reference.LAWS)
