@@ -378,6 +378,7 @@ def test_analysis_of_a_lockstep_bag_equals_the_loop_metrics(
         while not states.done(RUN_DURATION_S):
             assert time.monotonic() < deadline + 60.0, "the run did not finish"
             time.sleep(0.05)
+        time.sleep(0.5)  # the recorder may still be taking the last samples from DDS
     finally:
         status, stderr = stop(recorder)
         executor.shutdown()
