@@ -302,10 +302,12 @@ def run_law(  # noqa: PLR0913 - the run's whole description
     work: Path,
     timeout_s: float,
     bag: Path | None = None,
+    overrides: dict[str, ParameterValue] | None = None,
 ) -> LawRun:
     """Start the nodes for ``law``, record one trajectory, stop them; the run's indexes.
 
     With ``bag``, ``recorder_node`` records the run into that (new) directory.
+    ``overrides`` replaces controller parameters (e.g. ``sample_time``).
     """
     log_dir = work / law
     log_dir.mkdir(parents=True, exist_ok=True)
@@ -313,7 +315,11 @@ def run_law(  # noqa: PLR0913 - the run's whole description
     params = write_parameters(
         log_dir / "controller.yaml",
         "fracpd_controller",
-        {**controller_values(law, mode), "use_sim_time": mode is Mode.LOCKSTEP},
+        {
+            **controller_values(law, mode),
+            "use_sim_time": mode is Mode.LOCKSTEP,
+            **(overrides or {}),
+        },
     )
     output = log_dir / "run.json"
     sim_args = ["--ros-args", "-p", f"mode:={mode.value}"]
