@@ -145,3 +145,11 @@ def test_every_spec_default_is_in_its_range() -> None:
 
 def test_law_names_are_the_core_laws() -> None:
     assert {m.value for m in Law} == set(reference.LAWS)
+
+
+def test_trajectory_waits_for_the_configured_number_of_subscribers() -> None:
+    assert trajectory_settings(defaults(TRAJECTORY_PARAMETERS)).min_subscribers == 1
+    two = trajectory_settings({**defaults(TRAJECTORY_PARAMETERS), "min_subscribers": 2})
+    assert two.min_subscribers == 2
+    with pytest.raises(CoreError, match=r"min_subscribers=0: must be an integer >= 1"):
+        trajectory_settings({**defaults(TRAJECTORY_PARAMETERS), "min_subscribers": 0})
