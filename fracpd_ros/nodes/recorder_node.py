@@ -17,7 +17,8 @@ The bag's metadata ``custom_data`` names the run: ``fracpd.parameters`` (JSON
 ``{node: {parameter: value}}`` of each node in ``parameter_nodes``, fetched
 through its parameter services as soon as they answer) and
 ``fracpd.parameter_changes`` (JSON list of ``[receive time ns, node, name,
-value]`` from ``/parameter_events`` during the recording).
+value]`` from ``/parameter_events`` during the recording: changes and deletions, not
+the declarations of a node starting up).
 """
 
 from __future__ import annotations
@@ -374,7 +375,8 @@ class RecorderNode(Node):
         if event.node not in self._parameter_nodes:
             return
         stamp = self.get_clock().now().nanoseconds
-        for parameter in (*event.new_parameters, *event.changed_parameters):
+        # Declarations (new_parameters) are a node starting up, not a change of the run.
+        for parameter in event.changed_parameters:
             value = parameter_value_to_python(parameter.value)
             self._parameter_changes.append([stamp, event.node, parameter.name, value])
         for parameter in event.deleted_parameters:
