@@ -417,6 +417,11 @@ def dts_metrics(
     return tracking_metrics(simulate_discrete(config, profile, duration_s, rotor))
 
 
+_HEADER: Final = f"{'law':<9}{'source':<11}" + "".join(
+    f"{label:>14}" for label in ("e_max [rad]", "e_mean [rad]", "M*_max [Nm]", "E_s [N2m2s]")
+)
+
+
 def _row(label: str, source: str, values: dict[str, float], note: str = "") -> str:
     cells = "".join(f"{values[key]:>14.4f}" for key in KEYS)
     return f"{label:<9}{source:<11}{cells}  {note}".rstrip()
@@ -430,8 +435,7 @@ def report(
 ) -> list[str]:
     """The Table-4-style comparison."""
     paper_case = _is_paper_case(profile)
-    header = "".join(f"{label:>14}" for label in ("e_max [rad]", "e_mean [rad]", "M*_max [Nm]"))
-    lines = [f"{'law':<9}{'source':<11}{header}{'E_s [N2m2s]':>14}"]
+    lines = [_HEADER]
     for law, run in runs.items():
         ours, core = run.metrics.as_dict(), dts[law].as_dict()
         worst = max(abs(ours[k] / core[k] - 1.0) for k in KEYS if core[k] != 0.0) * 100.0
@@ -455,8 +459,7 @@ def report(
 
 def bag_report(profile: TrapezoidalProfile, from_bags: dict[str, TrackingMetrics]) -> list[str]:
     """Table-4 rows computed from the recorded bags, next to the paper's DTS row."""
-    header = "".join(f"{label:>14}" for label in ("e_max [rad]", "e_mean [rad]", "M*_max [Nm]"))
-    lines = [f"{'law':<9}{'source':<11}{header}{'E_s [N2m2s]':>14}"]
+    lines = [_HEADER]
     paper_case = _is_paper_case(profile)
     for law, metrics in from_bags.items():
         lines.append(_row(LAW_NAMES[law], "bag", metrics.as_dict()))
