@@ -76,9 +76,20 @@ def test_lockstep_through_ros_equals_the_core_dts_for_each_law(
     assert e_max["pdd_half"] < e_max["pd_mu"] < 0.5 * e_max["pd"]
 
 
+REALTIME_ATTEMPTS = 3
+MAX_MISSED_SHARE = 0.01
+
+
 @pytest.mark.parametrize("law", reference.LAWS)
 def test_real_time_at_6_ms_tracks_like_the_dts(tmp_path: Path, domain_id: int, law: str) -> None:
-    record = bringup(tmp_path, domain_id, "--mode", "realtime", "--law", law)
+    # A shared VM stalls a process now and then (a 70 ms gap was seen once in ~10 runs):
+    # the loop then misses deadlines and says so. Such a run is repeated; the tracking
+    # claim is for a run that kept (> 99 % of) its deadlines.
+    for _ in range(REALTIME_ATTEMPTS):
+        record = bringup(tmp_path, domain_id, "--mode", "realtime", "--law", law)
+        timing = record["timing"][law]
+        if timing["missed_deadlines"] <= MAX_MISSED_SHARE * timing["samples"]:
+            break
     assert_allclose(record["ROS"][law]["e_max"], dts(law)["e_max"], rtol=0.10)
     timing = record["timing"][law]
     assert isinstance(timing["missed_deadlines"], int)
