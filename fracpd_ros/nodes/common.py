@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import sys
 from typing import TYPE_CHECKING, Final, Protocol, runtime_checkable
 
@@ -20,12 +21,14 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.logging import get_logger
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import try_shutdown
 
 from fracpd_ros.core import CoreError
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Mapping
+    from types import FrameType
 
     from rclpy.node import Node
     from rclpy.parameter import Parameter
@@ -151,45 +154,91 @@ class Finishing(Protocol):
         ...
 
 
+STOP_SIGNALS: Final = (signal.SIGINT, signal.SIGTERM)
+SIGNAL_POLL_S: Final = 0.1
+"""Longest wait before a node sees SIGINT/SIGTERM, s (its wake-up timer's period)."""
+
+
+class StopRequest:
+    """SIGINT and SIGTERM as a flag that the spin loop polls.
+
+    rclpy's own handlers shut the context down from a separate thread while a
+    callback or ``destroy_node`` may be running on the main one, and chain to
+    Python's ``KeyboardInterrupt``. With them, 1 node process in about 40 hung in
+    ``destroy_node`` after a signal, and some printed a ``KeyboardInterrupt``
+    raised inside an rclpy ``__del__``. Here the Python handler only records the
+    signal, and the main thread stops on its own, in order.
+    """
+
+    def __init__(self) -> None:
+        self.signal: signal.Signals | None = None
+        for signum in STOP_SIGNALS:
+            signal.signal(signum, self._on_signal)
+
+    def _on_signal(self, signum: int, _frame: FrameType | None) -> None:
+        self.signal = signal.Signals(signum)
+
+    @property
+    def requested(self) -> bool:
+        """Whether a stop signal has arrived."""
+        return self.signal is not None
+
+
+def init(args: list[str] | None) -> StopRequest:
+    """``rclpy.init`` without rclpy's signal handlers; the stop request that replaces them."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    return StopRequest()
+
+
+def spin(node: Node, stop: StopRequest) -> None:
+    """Spin ``node`` until ``stop`` is requested, the context is shut down, or its job is done.
+
+    A steady-clock timer wakes the executor every :data:`SIGNAL_POLL_S`, so that
+    the Python signal handler runs even when nothing else is due (Python runs
+    handlers only between bytecodes, not inside ``rcl_wait``). The caller
+    destroys the node.
+    """
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    wake = node.create_timer(SIGNAL_POLL_S, lambda: None, clock=steady_clock())
+    log = get_logger(node.get_name())
+    job = node if isinstance(node, Finishing) else None
+    try:
+        while not stop.requested and not (job is not None and job.finished):
+            try:
+                executor.spin_once()
+            except RuntimeError as exc:
+                # rclpy raises this when a received sample does not convert to a
+                # Python message (e.g. a string that is not UTF-8): drop it, go on.
+                if UNCONVERTIBLE not in str(exc):
+                    raise
+                # rclpy's logger takes one message string (no %-args, no traceback).
+                log.error(f"dropped a message rclpy could not convert: {exc}")  # noqa: G004, TRY400
+    except ExternalShutdownException:
+        pass  # the context was shut down by someone else: the same clean stop
+    finally:
+        node.destroy_timer(wake)
+        executor.remove_node(node)
+        executor.shutdown()
+
+
 def run(name: str, factory: Callable[[], Node], args: list[str] | None) -> int:
     """Create and spin one node until SIGINT/SIGTERM (or it is :class:`Finishing`); the status.
 
     Start-up errors (invalid parameters) are printed as one line and give 1;
-    a signal ends the spin through ``ExternalShutdownException`` (rclpy's
-    handlers shut the context down) and gives 0, without a traceback.
+    a signal ends the spin (see :class:`StopRequest`) and gives 0, without a
+    traceback.
     """
-    rclpy.init(args=args)
+    stop = init(args)
     try:
         node = factory()
     except (CoreError, ParameterException, ValueError) as exc:
         sys.stderr.write(f"{name}: {exc}\n")
         try_shutdown()
         return 1
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    log = get_logger(name)
-    job = node if isinstance(node, Finishing) else None
     try:
-        while executor.context.ok() and not (job is not None and job.finished):
-            try:
-                executor.spin_once()
-            except RuntimeError as exc:
-                # rclpy raises this when a received sample does not convert to a
-                # Python message (e.g. a string that is not UTF-8): drop it, go on.
-                if not executor.context.ok() or UNCONVERTIBLE not in str(exc):
-                    raise
-                # rclpy's logger takes one message string (no %-args, no traceback).
-                log.error(f"dropped a message rclpy could not convert: {exc}")  # noqa: G004, TRY400
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:
-        # rclpy's signal handler shuts the context down from another thread, so a
-        # callback running at that moment fails on the invalid context (RCLError
-        # from a publish or a wait set): that is the same clean stop.
-        if executor.context.ok():
-            raise
+        spin(node, stop)
     finally:
-        executor.remove_node(node)
         node.destroy_node()
         try_shutdown()
     return 0

@@ -29,12 +29,10 @@ import json
 import sys
 from typing import TYPE_CHECKING, Any, Final
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, ParameterEvent
 from rcl_interfaces.srv import GetParameters, ListParameters
 from rclpy.clock import Clock
 from rclpy.clock_type import ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
@@ -45,7 +43,7 @@ from rclpy.qos import (
     ReliabilityPolicy,
     qos_profile_parameter_events,
 )
-from rclpy.utilities import ok, try_shutdown
+from rclpy.utilities import try_shutdown
 from rosbags.interfaces import (
     Qos,
     QosDurability,
@@ -64,6 +62,7 @@ from fracpd_ros.bag.analysis import (
     TRAJECTORY_NODE,
 )
 from fracpd_ros.bag.writer import check_topic_type
+from fracpd_ros.nodes import common
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
@@ -411,7 +410,7 @@ def _checked(
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``recorder_node``: 0 after a clean close, 1 on an error."""
-    rclpy.init(args=args)
+    stop = common.init(args)
     try:
         node = RecorderNode()
     except (BagError, ValueError) as exc:
@@ -419,22 +418,13 @@ def main(args: list[str] | None = None) -> int:
         try_shutdown()
         return 1
     failure: BagError | None = None
-    # Not rclpy's EventsExecutor: a third of the CPU per message, but it lost messages
-    # of keep-last-1 publishers under CPU contention (the lockstep test failed one run
-    # in four; none in 24 with this executor).
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
+    # common.spin's SingleThreadedExecutor, not rclpy's EventsExecutor: that costs a
+    # third of the CPU per message, but it lost messages of keep-last-1 publishers
+    # under CPU contention (the lockstep test failed one run in four; none in 24 with this).
     try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        common.spin(node, stop)
     except BagError as exc:
         failure = exc
-    except Exception:
-        # A signal shuts the context down from rclpy's handler thread: a graph query
-        # or service call running then fails on the invalid context. Same clean stop.
-        if ok():
-            raise
     finally:
         status = _close(node.writer, failure)
         ros_node: Node = node  # mypy excludes rclpy's untyped calls only when made through Node
