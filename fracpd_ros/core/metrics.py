@@ -127,11 +127,19 @@ class StepMetricsBatch:
 
 
 def _first_crossings(t: FloatArray, y: FloatArray, level: float) -> FloatArray:
-    """Per row of y (B, N): first time y >= ``level``, interpolated; NaN if none or at t[0]."""
+    """Per row of y (B, N) sampled at ``t`` > 0: first time y >= ``level`` (interpolated), or NaN.
+
+    Every closed loop here is strictly proper (relative degree 2 − μ or 1), so a
+    step response starts from y(0) = 0: a crossing before ``t[0]`` is
+    interpolated from the origin (fast PD^μ with μ near 2 reaches 10 % within
+    the first grid step).
+    """
+    t = np.concatenate(([0.0], t))
+    y = np.concatenate((np.zeros((y.shape[0], 1)), y), axis=1)
     above = y >= level
     rows = np.arange(y.shape[0])
     k = np.argmax(above, axis=1)
-    found = above[rows, k] & (k > 0)
+    found = above[rows, k]
     k = np.maximum(k, 1)
     y0, y1 = y[rows, k - 1], y[rows, k]
     with np.errstate(divide="ignore", invalid="ignore"):  # rows without a crossing

@@ -41,13 +41,22 @@ NS_PER_S: Final = 1_000_000_000
 LOG_THROTTLE_S: Final = 1.0
 """Shortest interval between two log lines about the same kind of rejected input, s."""
 
+PUBLISHER_HISTORY_DEPTH: Final = 1000
+"""Samples a publisher keeps for re-sending to a reliable reader that fell behind."""
 PUBLISHER_QOS: Final = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=1,
+    depth=PUBLISHER_HISTORY_DEPTH,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
-"""Every publisher: reliable, keep-last 1 (what ros2_control, bridges and recorders accept)."""
+"""Every publisher: reliable, keep-last 1000, volatile.
+
+A reliable reader (recorder, monitor) that stalls gets every sample re-sent
+from this history once it runs again, as long as it is fewer than 1000 behind
+(0.6 s of a lockstep run, 1 s of 1 kHz joint states); with keep-last 1, a
+recorder stopped for a moment got 8 of 500 samples. Keep-last never blocks the
+publisher, and best-effort control subscriptions still take only the newest.
+"""
 CONTROL_QOS: Final = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
     depth=1,
@@ -55,7 +64,12 @@ CONTROL_QOS: Final = QoSProfile(
     durability=DurabilityPolicy.VOLATILE,
 )
 """Control-path subscriptions (joint states, effort commands): best effort, keep-last 1."""
-GOAL_QOS: Final = PUBLISHER_QOS
+GOAL_QOS: Final = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
 """Trajectory subscription: reliable keep-last 1 (a goal is sent once; the newest wins)."""
 
 DIAGNOSTICS_PERIOD_S: Final = 1.0

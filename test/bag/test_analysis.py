@@ -85,6 +85,11 @@ def test_states_lost_or_a_late_start_are_errors(tmp_path: Path, run_bag: RunBag)
     run_bag(tmp_path / "late", "pd", 1.5, lost=range(10))
     with pytest.raises(BagError, match=r"first recorded sample is at τ = 0\.06 s, not at its"):
         analyze_bag(tmp_path / "late")
+    # The end of the run lost, the recording going on after it (as a stalled recorder
+    # once gave in CI): no gap inside the window, but the window is not covered.
+    run_bag(tmp_path / "tail", "pd", 2.0, lost=range(154, 251))
+    with pytest.raises(BagError, match=r"samples stop at τ = 0\.918 s, before its end 1\.5 s"):
+        analyze_bag(tmp_path / "tail")
 
 
 def test_a_bag_without_controller_state_is_an_error(tmp_path: Path) -> None:

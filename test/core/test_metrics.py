@@ -5,7 +5,13 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from fracpd_ros.core import CoreError, Tuning, step_metrics, tracking_metrics_from_series
+from fracpd_ros.core import (
+    CoreError,
+    Tuning,
+    step_metrics,
+    step_response,
+    tracking_metrics_from_series,
+)
 
 
 def bisect(f: Callable[[float], float], lo: float, hi: float) -> float:
@@ -44,6 +50,20 @@ def test_unstable_and_unsettled_points_get_no_numbers() -> None:
     assert math.isnan(undamped.settling_energy)
     unstable = step_metrics(Tuning.pd_mu(1.95, 0.05))
     assert not unstable.stable or not unstable.settled
+
+
+def test_rise_starting_within_the_first_grid_step_is_interpolated_from_the_origin() -> None:
+    # PD^μ with μ near 2 and a large φ is above 10 % at the first grid sample (t_ad = 0.01).
+    tuning = Tuning.pd_mu(1.8, 6.0)
+    t_fine = np.linspace(1e-6, 3.0, 300_001)
+    theta, _ = step_response(tuning, t_fine)
+    assert theta[np.searchsorted(t_fine, 0.01)] > 0.1
+    low = t_fine[np.argmax(theta >= 0.1)]
+    high = t_fine[np.argmax(theta >= 0.9)]
+    m = step_metrics(tuning)
+    assert m.settled
+    assert math.isfinite(m.rise_time)
+    assert m.rise_time == pytest.approx(high - low, abs=0.01)  # within one grid step
 
 
 def test_tracking_metrics_from_series() -> None:

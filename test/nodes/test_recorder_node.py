@@ -21,6 +21,7 @@ import pytest
 import rclpy
 from builtin_interfaces.msg import Duration
 from rclpy.context import Context
+from rclpy.duration import Duration as RclDuration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -37,6 +38,7 @@ from fracpd_ros.bringup import MonitorRecord, run_metrics
 from fracpd_ros.core import Law
 from fracpd_ros.core.parameters import DEFAULT_JOINTS
 from fracpd_ros.core.trajectory import profile_trajectory
+from fracpd_ros.nodes import common
 from fracpd_ros.paper.reference import RUN_DURATION_S, TABLE3_GAINS
 from fracpd_ros.paper.tables import paper_trajectory
 
@@ -209,6 +211,29 @@ def test_sigkill_keeps_what_was_flushed(ros: Node, tmp_path: Path) -> None:
     with BagReader(tmp_path / "bag") as reader:
         assert not reader.info.closed
         assert reader.info.topics["/joint_states"].message_count == 200
+
+
+def test_a_stalled_recorder_loses_nothing_of_the_nodes_publishers(
+    ros: Node, tmp_path: Path
+) -> None:
+    # The nodes' publishers keep a history, so a reliable reader that stalls (here
+    # SIGSTOP: a VM or scheduler stall) gets every sample re-sent once it runs again.
+    count = 500
+    states = ros.create_publisher(Float64MultiArray, STATE_TOPIC, common.PUBLISHER_QOS)
+    recorder = start_recorder(tmp_path / "bag", f"topics:=['{STATE_TOPIC}']")
+    wait_matched(states)
+    time.sleep(0.5)  # subscribed and spinning
+    recorder.send_signal(signal.SIGSTOP)
+    try:
+        for k in range(count):
+            states.publish(Float64MultiArray(data=[float(k)]))
+    finally:
+        recorder.send_signal(signal.SIGCONT)
+    assert states.wait_for_all_acked(RclDuration(seconds=10)), "the recorder did not acknowledge"
+    status, stderr = stop(recorder)
+    assert status == 0, stderr
+    with BagReader(tmp_path / "bag") as reader:
+        assert reader.info.topics[STATE_TOPIC].message_count == count, stderr
 
 
 def _run_start_error(bag: Path, *params: str) -> str:
@@ -387,7 +412,7 @@ def test_analysis_of_a_lockstep_bag_equals_the_loop_metrics(
     run = analyze_bag(tmp_path / "bag")
     assert run.law is Law(law)
     assert run.motion_source.startswith(TRAJECTORY_TOPIC)
-    assert run.time_s.size == loop.samples
+    assert run.time_s.size == loop.samples, stderr  # the recorder's closing line has its counts
     np.testing.assert_allclose(
         list(run.metrics.as_dict().values()), list(loop.metrics.as_dict().values()), rtol=1e-3
     )
