@@ -196,38 +196,30 @@ def _column(series: BagSeries, joint: str, name: str) -> FloatArray:
     return series.topic(STATE_TOPIC).column(f"{joint}.{name}")
 
 
-def _check_complete(  # noqa: PLR0913 - the run and where it lies in the bag
-    path: Path,
-    series: BagSeries,
-    joint: str,
-    in_run: BoolArray,
-    tau_run: FloatArray,
-    *,
-    run_end_s: float,
+def _check_complete(
+    path: Path, series: BagSeries, joint: str, in_run: BoolArray, tau_run: FloatArray
 ) -> None:
-    """Raise unless the run's samples span it from start to end and none is missing."""
+    """Raise unless the run's samples start at its start and none is missing, up to its end."""
     spacing = float(np.median(np.diff(tau_run))) if tau_run.size > 1 else 0.0
-    slack = LATE_START_SAMPLES * spacing + TIME_TOLERANCE_S
-    if tau_run.size < 2 or tau_run[0] > slack:  # noqa: PLR2004
+    if tau_run.size < 2 or tau_run[0] > LATE_START_SAMPLES * spacing + TIME_TOLERANCE_S:  # noqa: PLR2004
         first = tau_run[0] if tau_run.size else math.nan
         msg = (
             f"bag {path}: the run's first recorded sample is at τ = {first:.4g} s, not at its "
             "start: the recorder joined after the run began"
         )
         raise BagError(msg)
-    if tau_run[-1] < run_end_s - slack:
-        # Later samples exist (the recording goes on past the run), so these are lost.
-        msg = (
-            f"bag {path}: the run's samples stop at τ = {tau_run[-1]:.4g} s, before its end "
-            f"{run_end_s:.4g} s: controller states of the run are missing from the bag"
-        )
+    count = series.topic(STATE_TOPIC).columns.get(f"{joint}.sample")
+    if count is None:
+        return  # not the controller's layout: no update counter to check against
+    # Consecutive updates, including the first one after the run (when recorded):
+    # states lost at the end of the run leave no gap inside it.
+    rows = np.nonzero(in_run)[0]
+    if rows[-1] + 1 < count.size:
+        rows = np.append(rows, rows[-1] + 1)
+    gaps = np.diff(count[rows]) - 1.0
+    if missing := int(np.sum(gaps[gaps > 0.0])):
+        msg = f"bag {path}: {missing} controller states of the run are missing from the bag"
         raise BagError(msg)
-    columns = series.topic(STATE_TOPIC).columns
-    if (count := columns.get(f"{joint}.sample")) is not None:
-        gaps = np.diff(count[in_run]) - 1.0
-        if missing := int(np.sum(gaps[gaps > 0.0])):
-            msg = f"bag {path}: {missing} controller states of the run are missing from the bag"
-            raise BagError(msg)
 
 
 def _joint(series: BagSeries, joint: str | None) -> str:
@@ -298,7 +290,7 @@ def analyze_bag(
         raise BagError(msg)
     in_run = started & (tau >= -TIME_TOLERANCE_S) & (tau <= run_end + TIME_TOLERANCE_S)
     tau_run = tau[in_run]
-    _check_complete(path, series, chosen, in_run, tau_run, run_end_s=run_end)
+    _check_complete(path, series, chosen, in_run, tau_run)
     error, effort = (
         _column(series, chosen, "error")[in_run],
         _column(series, chosen, "effort")[in_run],

@@ -10,7 +10,7 @@ Topics (see the README, "Running the loop in ROS 2"):
   name + effort, stamped with the state it answers); ``~/controller_state``
   (std_msgs/Float64MultiArray, one row per joint, layout labels name joints and
   fields, see :data:`STATE_FIELDS`); ``/diagnostics`` once a second.
-  All publishers: reliable, keep-last 1.
+  All publishers: reliable, keep-last 1000 (common.PUBLISHER_QOS).
 
 Timing: in ``realtime`` a steady timer ticks every ``sample_time``; the sample
 time is the tick's ROS time, and each joint's latest angle is carried to it with

@@ -8,7 +8,7 @@ Topics (see the README, "Running the loop in ROS 2"):
   name + effort; other joints' names are ignored);
 - publishes ``/joint_states`` (sensor_msgs/JointState: position, velocity and
   the applied effort of each joint, stamped), ``/clock`` in lockstep, and
-  ``/diagnostics`` once a second; reliable, keep-last 1.
+  ``/diagnostics`` once a second; reliable, keep-last 1000 (common.PUBLISHER_QOS).
 
 ``realtime``: the rotor is integrated exactly over the wall time between events
 (every command's arrival, every state publication at ``state_rate``), and a

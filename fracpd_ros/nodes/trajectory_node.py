@@ -1,7 +1,7 @@
 """``trajectory_node``: sends the paper's trapezoidal speed law (or a step) to the controller.
 
 Publishes one ``trajectory_msgs/JointTrajectory`` on
-``/fracpd_controller/joint_trajectory`` (reliable, keep-last 1) as soon as
+``/fracpd_controller/joint_trajectory`` (reliable, keep-last 1000) as soon as
 ``min_subscribers`` subscriptions are matched (default 1; 2 with a recorder),
 then idles until stopped. The trapezoid (α, t_fin, θ_r;
 defaults 0.2, 1 s, 80 rad) is sent as cubic-Hermite points at its breakpoints,

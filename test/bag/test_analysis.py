@@ -88,7 +88,7 @@ def test_states_lost_or_a_late_start_are_errors(tmp_path: Path, run_bag: RunBag)
     # The end of the run lost, the recording going on after it (as a stalled recorder
     # once gave in CI): no gap inside the window, but the window is not covered.
     run_bag(tmp_path / "tail", "pd", 2.0, lost=range(154, 251))
-    with pytest.raises(BagError, match=r"samples stop at τ = 0\.918 s, before its end 1\.5 s"):
+    with pytest.raises(BagError, match=r"97 controller states of the run are missing"):
         analyze_bag(tmp_path / "tail")
 
 
