@@ -35,6 +35,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from fracpd_ros.nodes.common import (
+    COMMAND_QOS,
     CONTROL_QOS,
     PUBLISHER_QOS,
     stamp_msg,
@@ -51,7 +52,7 @@ def bare_responder() -> None:
     """The baseline: answer every joint state with a one-value command."""
     rclpy.init()
     node = Node("bare_responder")
-    publisher = node.create_publisher(Float64MultiArray, ARRAY_COMMAND_TOPIC, PUBLISHER_QOS)
+    publisher = node.create_publisher(Float64MultiArray, ARRAY_COMMAND_TOPIC, COMMAND_QOS)
 
     def answer(msg: JointState) -> None:
         publisher.publish(Float64MultiArray(data=[msg.position[0]]))

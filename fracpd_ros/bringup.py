@@ -81,8 +81,6 @@ state stamps and read the clock only for the watchdog and logs, and every /clock
 message costs each sim-time node a wake-up."""
 READY_TIMEOUT_S: Final = 60.0
 STOP_TIMEOUT_S: Final = 15.0
-RECORDER_DRAIN_S: Final = 0.5
-"""Wait after the run before stopping the recorder, so its queue is written, s."""
 TIME_TOLERANCE_S: Final = 1e-9
 KEYS: Final = reference.TABLE4_KEYS
 
@@ -357,6 +355,7 @@ def run_law(  # noqa: PLR0913 - the run's whole description
     )
     children.append(monitor)
     subscribers = 1
+    recorder: Child | None = None
     if bag is not None:
         recorder = Child(
             "recorder_node",
@@ -378,7 +377,7 @@ def run_law(  # noqa: PLR0913 - the run's whole description
         subscribers = 2  # the controller and the recorder
     try:
         monitor.wait_for_line("ready", READY_TIMEOUT_S)
-        if bag is not None:
+        if recorder is not None:
             recorder.wait_for_line("ready", READY_TIMEOUT_S)
         trajectory_args = [
             f"min_subscribers:={subscribers}",
@@ -396,10 +395,11 @@ def run_law(  # noqa: PLR0913 - the run's whole description
         if status != 0:
             msg = f"loop_monitor_node: exit status {status}{monitor.tail()}"
             raise BringupError(msg)
-        if bag is not None:
-            time.sleep(RECORDER_DRAIN_S)  # let the recorder take the last samples
     finally:
-        statuses = {child.name: child.stop() for child in reversed(children)}
+        # The publishers first, the recorder last: it then writes what it still
+        # holds (it drains on SIGINT) and finds its topics quiet.
+        order = sorted(children, key=lambda child: child is recorder)
+        statuses = {child.name: child.stop() for child in order}
     for child in children:
         if statuses[child.name] != 0 or "Traceback" in child.log.read_text(errors="replace"):
             msg = f"{child.name}: exit status {statuses[child.name]}{child.tail()}"

@@ -196,8 +196,14 @@ def _column(series: BagSeries, joint: str, name: str) -> FloatArray:
     return series.topic(STATE_TOPIC).column(f"{joint}.{name}")
 
 
-def _check_complete(
-    path: Path, series: BagSeries, joint: str, in_run: BoolArray, tau_run: FloatArray
+def _check_complete(  # noqa: PLR0913 - the run, and where it lies in the bag
+    path: Path,
+    series: BagSeries,
+    joint: str,
+    in_run: BoolArray,
+    tau_run: FloatArray,
+    *,
+    run_end_s: float,
 ) -> None:
     """Raise unless the run's samples start at its start and none is missing, up to its end."""
     spacing = float(np.median(np.diff(tau_run))) if tau_run.size > 1 else 0.0
@@ -211,13 +217,15 @@ def _check_complete(
     count = series.topic(STATE_TOPIC).columns.get(f"{joint}.sample")
     if count is None:
         return  # not the controller's layout: no update counter to check against
-    # Consecutive updates, including the first one after the run (when recorded):
-    # states lost at the end of the run leave no gap inside it.
-    rows = np.nonzero(in_run)[0]
-    if rows[-1] + 1 < count.size:
-        rows = np.append(rows, rows[-1] + 1)
-    gaps = np.diff(count[rows]) - 1.0
-    if missing := int(np.sum(gaps[gaps > 0.0])):
+    gaps = np.diff(count[in_run]) - 1.0
+    missing = int(np.sum(gaps[gaps > 0.0]))
+    # States lost at the end of the run leave no gap inside it: compare the last one
+    # with the next update recorded, counting only the lost updates due by run end.
+    last = int(np.nonzero(in_run)[0][-1])
+    if last + 1 < count.size and (tail := count[last + 1] - count[last] - 1.0) > 0.0:
+        due = math.floor((run_end_s - tau_run[-1] + TIME_TOLERANCE_S) / spacing)
+        missing += min(int(tail), due)
+    if missing:
         msg = f"bag {path}: {missing} controller states of the run are missing from the bag"
         raise BagError(msg)
 
@@ -290,7 +298,7 @@ def analyze_bag(
         raise BagError(msg)
     in_run = started & (tau >= -TIME_TOLERANCE_S) & (tau <= run_end + TIME_TOLERANCE_S)
     tau_run = tau[in_run]
-    _check_complete(path, series, chosen, in_run, tau_run)
+    _check_complete(path, series, chosen, in_run, tau_run, run_end_s=run_end)
     error, effort = (
         _column(series, chosen, "error")[in_run],
         _column(series, chosen, "effort")[in_run],

@@ -129,10 +129,10 @@ class StepMetricsBatch:
 def _first_crossings(t: FloatArray, y: FloatArray, level: float) -> FloatArray:
     """Per row of y (B, N) sampled at ``t`` > 0: first time y >= ``level`` (interpolated), or NaN.
 
-    Every closed loop here is strictly proper (relative degree 2 − μ or 1), so a
-    step response starts from y(0) = 0: a crossing before ``t[0]`` is
-    interpolated from the origin (fast PD^μ with μ near 2 reaches 10 % within
-    the first grid step).
+    For μ < 2 every closed loop here is strictly proper (relative degree 2 − μ
+    or 1), so a step response starts from y(0) = 0: a crossing before ``t[0]``
+    is interpolated from the origin (fast PD^μ with μ near 2 reaches 10 % within
+    the first grid step). μ = 2 is never stable, so its indexes are not taken.
     """
     t = np.concatenate(([0.0], t))
     y = np.concatenate((np.zeros((y.shape[0], 1)), y), axis=1)

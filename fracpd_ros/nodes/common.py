@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import time
 from typing import TYPE_CHECKING, Final, Protocol, runtime_checkable
 
 import rclpy
@@ -49,13 +50,26 @@ PUBLISHER_QOS: Final = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
-"""Every publisher: reliable, keep-last 1000, volatile.
+"""Publishers of states, diagnostics, /clock and trajectories: reliable, keep-last 1000.
 
 A reliable reader (recorder, monitor) that stalls gets every sample re-sent
 from this history once it runs again, as long as it is fewer than 1000 behind
-(0.6 s of a lockstep run, 1 s of 1 kHz joint states); with keep-last 1, a
-recorder stopped for a moment got 8 of 500 samples. Keep-last never blocks the
-publisher, and best-effort control subscriptions still take only the newest.
+(6 s of controller states at Ts = 6 ms, under 1 s of wall time in lockstep;
+1 s of 1 kHz joint states); with keep-last 1, a recorder stopped for a moment
+got 8 of 500 samples. Keep-last never blocks the publisher, and best-effort
+subscriptions still take only the newest.
+"""
+COMMAND_QOS: Final = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""Effort command publishers: reliable, keep-last 1 (the newest command wins).
+
+A deeper history would replay stale efforts to a reliable subscriber (e.g. a
+ros2_control stack) that stalled, and on a lossy link hold newer commands back
+while older ones are re-sent. Every command is also in ``~/controller_state``.
 """
 CONTROL_QOS: Final = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
@@ -191,6 +205,8 @@ class StopRequest:
             signal.signal(signum, self._on_signal)
 
     def _on_signal(self, signum: int, _frame: FrameType | None) -> None:
+        # A repeated signal changes nothing: a launcher's SIGINT often follows the
+        # terminal's Ctrl-C to the whole process group, and must not cut the stop short.
         self.signal = signal.Signals(signum)
 
     @property
@@ -205,13 +221,15 @@ def init(args: list[str] | None) -> StopRequest:
     return StopRequest()
 
 
-def spin(node: Node, stop: StopRequest) -> None:
+def spin(node: Node, stop: StopRequest, *, drain: Callable[[], int] | None = None) -> None:
     """Spin ``node`` until ``stop`` is requested, the context is shut down, or its job is done.
 
     A steady-clock timer wakes the executor every :data:`SIGNAL_POLL_S`, so that
     the Python signal handler runs even when nothing else is due (Python runs
-    handlers only between bytecodes, not inside ``rcl_wait``). The caller
-    destroys the node.
+    handlers only between bytecodes, not inside ``rcl_wait``); a signal is seen
+    once the running callback returns. With ``drain`` (a count of the messages
+    handled so far), a stop first takes what the subscriptions still hold (see
+    :func:`_drain`). The caller destroys the node.
     """
     executor = SingleThreadedExecutor()
     executor.add_node(node)
@@ -223,18 +241,41 @@ def spin(node: Node, stop: StopRequest) -> None:
             try:
                 executor.spin_once()
             except RuntimeError as exc:
+                if not executor.context.ok():
+                    return  # shut down by someone else (rclpy raises RCLError then)
                 # rclpy raises this when a received sample does not convert to a
                 # Python message (e.g. a string that is not UTF-8): drop it, go on.
                 if UNCONVERTIBLE not in str(exc):
                     raise
                 # rclpy's logger takes one message string (no %-args, no traceback).
                 log.error(f"dropped a message rclpy could not convert: {exc}")  # noqa: G004, TRY400
+        if drain is not None and stop.requested:
+            _drain(executor, drain)
     except ExternalShutdownException:
         pass  # the context was shut down by someone else: the same clean stop
     finally:
         node.destroy_timer(wake)
         executor.remove_node(node)
         executor.shutdown()
+
+
+DRAIN_IDLE_S: Final = 0.05
+DRAIN_LIMIT_S: Final = 3.0
+
+
+def _drain(executor: SingleThreadedExecutor, handled: Callable[[], int]) -> None:
+    """Take received messages until none arrives for DRAIN_IDLE_S (at most DRAIN_LIMIT_S).
+
+    What DDS has delivered but the node has not yet taken when the stop comes
+    would otherwise be lost (a recorder behind under load). A source that keeps
+    publishing is cut off after DRAIN_LIMIT_S.
+    """
+    deadline = time.monotonic() + DRAIN_LIMIT_S
+    count, idle_since = handled(), time.monotonic()
+    while (now := time.monotonic()) < deadline and now - idle_since < DRAIN_IDLE_S:
+        executor.spin_once(timeout_sec=DRAIN_IDLE_S)
+        if (latest := handled()) != count:
+            count, idle_since = latest, time.monotonic()
 
 
 def run(name: str, factory: Callable[[], Node], args: list[str] | None) -> int:

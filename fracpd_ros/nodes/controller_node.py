@@ -10,7 +10,8 @@ Topics (see the README, "Running the loop in ROS 2"):
   name + effort, stamped with the state it answers); ``~/controller_state``
   (std_msgs/Float64MultiArray, one row per joint, layout labels name joints and
   fields, see :data:`STATE_FIELDS`); ``/diagnostics`` once a second.
-  All publishers: reliable, keep-last 1000 (common.PUBLISHER_QOS).
+  Publishers: reliable; the command keep-last 1 (common.COMMAND_QOS), the others
+  keep-last 1000 (common.PUBLISHER_QOS).
 
 Timing: in ``realtime`` a steady timer ticks every ``sample_time``; the sample
 time is the tick's ROS time, and each joint's latest angle is carried to it with
@@ -145,11 +146,11 @@ class ControllerNode(Node):
         self._command_publisher: Publisher
         if settings.command_type is CommandType.JOINT_STATE:
             self._command_publisher = self.create_publisher(
-                JointState, topics.STATE_COMMAND_TOPIC, common.PUBLISHER_QOS
+                JointState, topics.STATE_COMMAND_TOPIC, common.COMMAND_QOS
             )
         else:
             self._command_publisher = self.create_publisher(
-                Float64MultiArray, topics.ARRAY_COMMAND_TOPIC, common.PUBLISHER_QOS
+                Float64MultiArray, topics.ARRAY_COMMAND_TOPIC, common.COMMAND_QOS
             )
         self._state_publisher = self.create_publisher(
             Float64MultiArray, STATE_TOPIC, common.PUBLISHER_QOS

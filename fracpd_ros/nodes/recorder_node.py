@@ -422,7 +422,7 @@ def main(args: list[str] | None = None) -> int:
     # third of the CPU per message, but it lost messages of keep-last-1 publishers
     # under CPU contention (the lockstep test failed one run in four; none in 24 with this).
     try:
-        common.spin(node, stop)
+        common.spin(node, stop, drain=lambda: node.writer.message_count)
     except BagError as exc:
         failure = exc
     finally:

@@ -90,6 +90,9 @@ def test_states_lost_or_a_late_start_are_errors(tmp_path: Path, run_bag: RunBag)
     run_bag(tmp_path / "tail", "pd", 2.0, lost=range(154, 251))
     with pytest.raises(BagError, match=r"97 controller states of the run are missing"):
         analyze_bag(tmp_path / "tail")
+    # States lost only after the run are not the run's.
+    run_bag(tmp_path / "after", "pd", 2.0, lost=range(251, 260))
+    assert analyze_bag(tmp_path / "after").time_s.size == 251
 
 
 def test_a_bag_without_controller_state_is_an_error(tmp_path: Path) -> None:

@@ -96,10 +96,10 @@ class Bridge:
         self.log = log
         self.states: list[JointState] = probe.listen(JointState, topics.JOINT_STATES_TOPIC)
         self._array = probe.publisher(
-            Float64MultiArray, topics.ARRAY_COMMAND_TOPIC, common.PUBLISHER_QOS
+            Float64MultiArray, topics.ARRAY_COMMAND_TOPIC, common.COMMAND_QOS
         )
         self._joint_state = probe.publisher(
-            JointState, topics.STATE_COMMAND_TOPIC, common.PUBLISHER_QOS
+            JointState, topics.STATE_COMMAND_TOPIC, common.COMMAND_QOS
         )
 
     def output(self) -> str:

@@ -107,7 +107,7 @@ def test_lockstep_through_ros_equals_the_core_dts_for_each_law(
     tmp_path: Path, domain_id: int
 ) -> None:
     record = bringup(tmp_path, domain_id, "--mode", "lockstep")
-    assert record is not None
+    assert record is not None, "fracpd-bringup refused the lockstep run as overloaded"
     for law in reference.LAWS:
         expected = dts(law)
         assert_allclose(

@@ -236,6 +236,23 @@ def test_a_stalled_recorder_loses_nothing_of_the_nodes_publishers(
         assert reader.info.topics[STATE_TOPIC].message_count == count, stderr
 
 
+def test_a_stop_writes_what_the_recorder_has_received(ros: Node, tmp_path: Path) -> None:
+    # A burst the recorder cannot keep up with: when every sample is acknowledged
+    # (in its DDS queue), part of the burst is still to be taken; the stop drains it.
+    count = 3000
+    states = ros.create_publisher(Float64MultiArray, STATE_TOPIC, common.PUBLISHER_QOS)
+    recorder = start_recorder(tmp_path / "bag", f"topics:=['{STATE_TOPIC}']")
+    wait_matched(states)
+    time.sleep(0.5)  # subscribed and spinning
+    for k in range(count):
+        states.publish(Float64MultiArray(data=[float(k)] * 100))
+    assert states.wait_for_all_acked(RclDuration(seconds=10)), "the recorder did not acknowledge"
+    status, stderr = stop(recorder)
+    assert status == 0, stderr
+    with BagReader(tmp_path / "bag") as reader:
+        assert reader.info.topics[STATE_TOPIC].message_count == count, stderr
+
+
 def _run_start_error(bag: Path, *params: str) -> str:
     recorder = start_recorder(bag, *params)
     _, stderr = recorder.communicate(timeout=EXIT_TIMEOUT_S)
@@ -380,14 +397,16 @@ def test_analysis_of_a_lockstep_bag_equals_the_loop_metrics(
     executor.add_node(ros)
     spinner = threading.Thread(target=executor.spin, daemon=True)
     spinner.start()
-    launch(
-        [node_executable("rotor_sim_node"), "--ros-args", "-p", "mode:=lockstep"],
-        tmp_path / "rotor_sim.log",
-    )
-    launch(
-        [node_executable("controller_node"), "--ros-args", "--params-file", str(params)],
-        tmp_path / "controller.log",
-    )
+    publishers = [
+        launch(
+            [node_executable("rotor_sim_node"), "--ros-args", "-p", "mode:=lockstep"],
+            tmp_path / "rotor_sim.log",
+        ),
+        launch(
+            [node_executable("controller_node"), "--ros-args", "--params-file", str(params)],
+            tmp_path / "controller.log",
+        ),
+    ]
     topics = [STATE_TOPIC, TRAJECTORY_TOPIC]
     recorder = start_recorder(tmp_path / "bag", "use_sim_time:=true", f"ready_topics:={topics}")
     try:
@@ -403,9 +422,11 @@ def test_analysis_of_a_lockstep_bag_equals_the_loop_metrics(
         while not states.done(RUN_DURATION_S):
             assert time.monotonic() < deadline + 60.0, "the run did not finish"
             time.sleep(0.05)
-        time.sleep(0.5)  # the recorder may still be taking the last samples from DDS
     finally:
-        status, stderr = stop(recorder)
+        for process in publishers:  # stopped first, as fracpd-bringup does
+            process.send_signal(signal.SIGINT)
+            process.wait(timeout=EXIT_TIMEOUT_S)
+        status, stderr = stop(recorder)  # it writes what it still holds, then closes
         executor.shutdown()
     assert status == 0, stderr
     loop = run_metrics(states.record(), paper_trajectory(), RUN_DURATION_S)

@@ -46,7 +46,7 @@ def at_sample(states: list[JointState], k: int) -> bool:
 def test_lockstep_advances_one_sample_per_command_of_that_sample(probe: Probe) -> None:
     states = probe.listen(JointState, "/joint_states")
     clocks = probe.listen(Clock, "/clock")
-    commands = probe.publisher(JointState, "/joint_commands", common.PUBLISHER_QOS)
+    commands = probe.publisher(JointState, "/joint_commands", common.COMMAND_QOS)
     start(probe, mode="lockstep", resend_timeout=0.05)
     assert probe.spin_until(lambda: bool(states))  # sample 0 (re-published until answered)
     assert probe.spin_until(lambda: commands.get_subscription_count() > 0)
@@ -68,9 +68,7 @@ def test_lockstep_counts_unstamped_commands_and_re_publishes_a_state_without_ans
     probe: Probe,
 ) -> None:
     states = probe.listen(JointState, "/joint_states")
-    commands = probe.publisher(
-        Float64MultiArray, "/effort_controller/commands", common.PUBLISHER_QOS
-    )
+    commands = probe.publisher(Float64MultiArray, "/effort_controller/commands", common.COMMAND_QOS)
     start(probe, mode="lockstep", resend_timeout=0.02)
     assert probe.spin_until(lambda: commands.get_subscription_count() > 0)
     probe.spin_for(0.2)
@@ -83,9 +81,7 @@ def test_lockstep_counts_unstamped_commands_and_re_publishes_a_state_without_ans
 
 def test_in_real_time_a_stale_command_gives_zero_torque(probe: Probe) -> None:
     states = probe.listen(JointState, "/joint_states", common.CONTROL_QOS)
-    commands = probe.publisher(
-        Float64MultiArray, "/effort_controller/commands", common.PUBLISHER_QOS
-    )
+    commands = probe.publisher(Float64MultiArray, "/effort_controller/commands", common.COMMAND_QOS)
     start(probe, command_timeout=0.1, state_rate=200.0, torque_limit=0.4)
     assert probe.spin_until(lambda: commands.get_subscription_count() > 0)
     commands.publish(Float64MultiArray(data=[0.7]))  # clamped by the drive to 0.4
@@ -100,9 +96,7 @@ def test_in_real_time_a_stale_command_gives_zero_torque(probe: Probe) -> None:
 
 def test_bad_commands_are_rejected(probe: Probe) -> None:
     states = probe.listen(JointState, "/joint_states")
-    commands = probe.publisher(
-        Float64MultiArray, "/effort_controller/commands", common.PUBLISHER_QOS
-    )
+    commands = probe.publisher(Float64MultiArray, "/effort_controller/commands", common.COMMAND_QOS)
     start(probe, mode="lockstep", resend_timeout=0.05)
     assert probe.spin_until(lambda: commands.get_subscription_count() > 0)
     for bad in ([float("nan")], [0.1, 0.2]):
@@ -113,9 +107,7 @@ def test_bad_commands_are_rejected(probe: Probe) -> None:
 
 def test_the_model_can_be_changed_at_run_time_and_bad_sets_are_refused(probe: Probe) -> None:
     states = probe.listen(JointState, "/joint_states", common.CONTROL_QOS)
-    commands = probe.publisher(
-        Float64MultiArray, "/effort_controller/commands", common.PUBLISHER_QOS
-    )
+    commands = probe.publisher(Float64MultiArray, "/effort_controller/commands", common.COMMAND_QOS)
     node = start(probe, command_timeout=5.0, state_rate=200.0)
     assert probe.spin_until(lambda: commands.get_subscription_count() > 0)
     commands.publish(Float64MultiArray(data=[1.0]))
