@@ -214,6 +214,16 @@ class StopRequest:
         """Whether a stop signal has arrived."""
         return self.signal is not None
 
+    def ignore_from_now(self) -> None:
+        """Ignore SIGINT and SIGTERM: the process is done and exiting.
+
+        Python's finalisation puts the default action (terminate) back for
+        signals with a Python handler, so a launcher's SIGINT arriving then
+        would end a clean exit with status -2; an ignored signal stays ignored.
+        """
+        for signum in STOP_SIGNALS:
+            signal.signal(signum, signal.SIG_IGN)
+
 
 def init(args: list[str] | None) -> StopRequest:
     """``rclpy.init`` without rclpy's signal handlers; the stop request that replaces them."""
@@ -297,4 +307,5 @@ def run(name: str, factory: Callable[[], Node], args: list[str] | None) -> int:
     finally:
         node.destroy_node()
         try_shutdown()
+        stop.ignore_from_now()
     return 0

@@ -430,6 +430,7 @@ def main(args: list[str] | None = None) -> int:
         ros_node: Node = node  # mypy excludes rclpy's untyped calls only when made through Node
         ros_node.destroy_node()
         try_shutdown()
+        stop.ignore_from_now()
     return status
 
 

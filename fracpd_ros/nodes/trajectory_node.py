@@ -92,6 +92,7 @@ class TrajectoryNode(Node):
         if not settings.exit_after_send:
             return
         if self._publisher.wait_for_all_acked(RosDuration(seconds=ACK_TIMEOUT_S)):
+            self._log.info("acknowledged by every subscriber: exiting")
             self.finished = True
         else:
             self._log.error(f"trajectory not acknowledged within {ACK_TIMEOUT_S:g} s; idling")
