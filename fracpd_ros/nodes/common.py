@@ -42,14 +42,20 @@ NS_PER_S: Final = 1_000_000_000
 LOG_THROTTLE_S: Final = 1.0
 """Shortest interval between two log lines about the same kind of rejected input, s."""
 
+
+def _keep_last(depth: int, reliability: ReliabilityPolicy) -> QoSProfile:
+    """A volatile keep-last profile (every profile of the package is one)."""
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=reliability,
+        durability=DurabilityPolicy.VOLATILE,
+    )
+
+
 PUBLISHER_HISTORY_DEPTH: Final = 1000
 """Samples a publisher keeps for re-sending to a reliable reader that fell behind."""
-PUBLISHER_QOS: Final = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=PUBLISHER_HISTORY_DEPTH,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
+PUBLISHER_QOS: Final = _keep_last(PUBLISHER_HISTORY_DEPTH, ReliabilityPolicy.RELIABLE)
 """Publishers of states, diagnostics, /clock and trajectories: reliable, keep-last 1000.
 
 A reliable reader (recorder, monitor) that stalls gets every sample re-sent
@@ -59,31 +65,16 @@ from this history once it runs again, as long as it is fewer than 1000 behind
 got 8 of 500 samples. Keep-last never blocks the publisher, and best-effort
 subscriptions still take only the newest.
 """
-COMMAND_QOS: Final = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=1,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
+COMMAND_QOS: Final = _keep_last(1, ReliabilityPolicy.RELIABLE)
 """Effort command publishers: reliable, keep-last 1 (the newest command wins).
 
 A deeper history would replay stale efforts to a reliable subscriber (e.g. a
 ros2_control stack) that stalled, and on a lossy link hold newer commands back
 while older ones are re-sent. Every command is also in ``~/controller_state``.
 """
-CONTROL_QOS: Final = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=1,
-    reliability=ReliabilityPolicy.BEST_EFFORT,
-    durability=DurabilityPolicy.VOLATILE,
-)
+CONTROL_QOS: Final = _keep_last(1, ReliabilityPolicy.BEST_EFFORT)
 """Control-path subscriptions (joint states, effort commands): best effort, keep-last 1."""
-GOAL_QOS: Final = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=1,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
+GOAL_QOS: Final = COMMAND_QOS
 """Trajectory subscription: reliable keep-last 1 (a goal is sent once; the newest wins)."""
 
 DIAGNOSTICS_PERIOD_S: Final = 1.0

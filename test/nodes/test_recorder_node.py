@@ -213,44 +213,48 @@ def test_sigkill_keeps_what_was_flushed(ros: Node, tmp_path: Path) -> None:
         assert reader.info.topics["/joint_states"].message_count == 200
 
 
+def record_states(
+    ros: Node, tmp_path: Path, publish: Callable[[Publisher, subprocess.Popen[str]], None]
+) -> tuple[int, str]:
+    """Count in the bag of what ``publish`` sent with the nodes' QoS, once all acknowledged."""
+    states = ros.create_publisher(Float64MultiArray, STATE_TOPIC, common.PUBLISHER_QOS)
+    recorder = start_recorder(tmp_path / "bag", f"topics:=['{STATE_TOPIC}']")
+    wait_matched(states)
+    time.sleep(0.5)  # subscribed and spinning
+    publish(states, recorder)
+    assert states.wait_for_all_acked(RclDuration(seconds=10)), "the recorder did not acknowledge"
+    status, stderr = stop(recorder)
+    assert status == 0, stderr
+    with BagReader(tmp_path / "bag") as reader:
+        return reader.info.topics[STATE_TOPIC].message_count, stderr
+
+
 def test_a_stalled_recorder_loses_nothing_of_the_nodes_publishers(
     ros: Node, tmp_path: Path
 ) -> None:
     # The nodes' publishers keep a history, so a reliable reader that stalls (here
     # SIGSTOP: a VM or scheduler stall) gets every sample re-sent once it runs again.
-    count = 500
-    states = ros.create_publisher(Float64MultiArray, STATE_TOPIC, common.PUBLISHER_QOS)
-    recorder = start_recorder(tmp_path / "bag", f"topics:=['{STATE_TOPIC}']")
-    wait_matched(states)
-    time.sleep(0.5)  # subscribed and spinning
-    recorder.send_signal(signal.SIGSTOP)
-    try:
-        for k in range(count):
-            states.publish(Float64MultiArray(data=[float(k)]))
-    finally:
-        recorder.send_signal(signal.SIGCONT)
-    assert states.wait_for_all_acked(RclDuration(seconds=10)), "the recorder did not acknowledge"
-    status, stderr = stop(recorder)
-    assert status == 0, stderr
-    with BagReader(tmp_path / "bag") as reader:
-        assert reader.info.topics[STATE_TOPIC].message_count == count, stderr
+    def while_stopped(states: Publisher, recorder: subprocess.Popen[str]) -> None:
+        recorder.send_signal(signal.SIGSTOP)
+        try:
+            for k in range(500):
+                states.publish(Float64MultiArray(data=[float(k)]))
+        finally:
+            recorder.send_signal(signal.SIGCONT)
+
+    recorded, stderr = record_states(ros, tmp_path, while_stopped)
+    assert recorded == 500, stderr
 
 
 def test_a_stop_writes_what_the_recorder_has_received(ros: Node, tmp_path: Path) -> None:
     # A burst the recorder cannot keep up with: when every sample is acknowledged
     # (in its DDS queue), part of the burst is still to be taken; the stop drains it.
-    count = 3000
-    states = ros.create_publisher(Float64MultiArray, STATE_TOPIC, common.PUBLISHER_QOS)
-    recorder = start_recorder(tmp_path / "bag", f"topics:=['{STATE_TOPIC}']")
-    wait_matched(states)
-    time.sleep(0.5)  # subscribed and spinning
-    for k in range(count):
-        states.publish(Float64MultiArray(data=[float(k)] * 100))
-    assert states.wait_for_all_acked(RclDuration(seconds=10)), "the recorder did not acknowledge"
-    status, stderr = stop(recorder)
-    assert status == 0, stderr
-    with BagReader(tmp_path / "bag") as reader:
-        assert reader.info.topics[STATE_TOPIC].message_count == count, stderr
+    def burst(states: Publisher, _: subprocess.Popen[str]) -> None:
+        for k in range(3000):
+            states.publish(Float64MultiArray(data=[float(k)] * 100))
+
+    recorded, stderr = record_states(ros, tmp_path, burst)
+    assert recorded == 3000, stderr
 
 
 def _run_start_error(bag: Path, *params: str) -> str:
