@@ -1,5 +1,6 @@
 # Developer entry points.  Every target that runs code uses the repo-local
-# virtualenv .venv/, created from PyPI by `make venv` (a dependency of them all).
+# virtualenv .venv/, created from PyPI by `make venv` (a dependency of them all),
+# with the exact versions of constraints.txt (also for the isolated build: PIP_CONSTRAINT).
 
 SHELL := /bin/bash
 .DEFAULT_GOAL := test
@@ -26,11 +27,11 @@ venv: $(STAMP)
 
 # Re-installs only when the packaging files change.  `pip install 'pip>=23.1'`
 # is a no-op unless the venv's pip is older than that.
-$(STAMP): setup.py setup.cfg pyproject.toml
+$(STAMP): setup.py setup.cfg pyproject.toml constraints.txt
 	@test -x $(VBIN)/python || $(PYTHON) -m venv $(VENV)
 	@touch $(VENV)/COLCON_IGNORE
 	$(VBIN)/python -m pip install --quiet 'pip>=23.1'
-	$(VBIN)/python -m pip install --quiet --editable '.[test]'
+	PIP_CONSTRAINT=$(CURDIR)/constraints.txt $(VBIN)/python -m pip install --quiet --editable '.[ros,test]'
 	$(VBIN)/python -m pip check
 	@touch $@
 

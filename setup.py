@@ -22,34 +22,48 @@ CONSOLE_SCRIPTS = [
     "controller_node = fracpd_ros.nodes.controller_node:main",
     "rotor_sim_node = fracpd_ros.nodes.rotor_sim_node:main",
     "trajectory_node = fracpd_ros.nodes.trajectory_node:main",
-    "loop_monitor_node = fracpd_ros.nodes.loop_monitor_node:main",
-    "fracpd-bringup = fracpd_ros.bringup:main",
+    "fracpd-bringup = fracpd_ros.bringup.cli:main",
     "recorder_node = fracpd_ros.nodes.recorder_node:main",
     "fracpd-analyze = fracpd_ros.bag.analyze_cli:main",
 ]
 
+# Ranges, not pins: `pip install .` into a system ROS 2 Jazzy (Ubuntu 24.04: numpy 1.26,
+# matplotlib 3.6, PyYAML 6.0) keeps the system's packages. The exact versions tested
+# are in constraints.txt, which `make venv` (and CI) install with.
 INSTALL_REQUIRES = [
-    "numpy==2.4.6",
-    "matplotlib==3.11.2",
-    "rosbags==0.11.9",
-    "ros-jazzy-rclpy[fastrtps]==7.1.6",
-    "ros-jazzy-common-interfaces==5.3.6",
+    "numpy>=1.26",
+    "matplotlib>=3.6",
+    "PyYAML>=6.0",
+    # bag/_rosbags_compat.py overrides rosbags internals; its test fails on another version.
+    "rosbags>=0.11.9,<0.12",
+    # Salvage of unclosed bags: mcap's stream reader, zstd for compressed chunks and files.
+    "mcap>=1.6,<2",
+    "zstandard",
+    "backports.zstd; python_version < '3.14'",
 ]
 
-TEST_REQUIRES = [
-    "pytest==9.2.0",
-    "mypy==2.4.1",
-    "ruff==0.17.7",
-    "mcap-ros2-support==0.6.0",
-    # colcon, to check the ament_python layout (test/test_packaging.py).
-    "colcon-core==0.21.3",
-    "colcon-ros==0.5.0",
-    "colcon-python-setup-py==0.2.9",
-    "colcon-recursive-crawl==0.2.3",
-    "colcon-package-information==0.4.1",
-    # colcon's ament_python build runs this setup.py with the venv's setuptools.
-    "setuptools==79.0.1",
-]
+EXTRAS_REQUIRE = {
+    # ROS 2 Jazzy from PyPI wheels, where no system ROS provides rclpy and the messages.
+    "ros": [
+        "ros-jazzy-rclpy[fastrtps]",
+        "ros-jazzy-common-interfaces",
+    ],
+    "test": [
+        "pytest",
+        "mypy",
+        "ruff",
+        "types-PyYAML",
+        "mcap-ros2-support",
+        # colcon, to check the ament_python layout (test/test_packaging.py).
+        "colcon-core",
+        "colcon-ros",
+        "colcon-python-setup-py",
+        "colcon-recursive-crawl",
+        "colcon-package-information",
+        # colcon's ament_python build runs this setup.py with the venv's setuptools.
+        "setuptools",
+    ],
+}
 
 
 def _config_files() -> list[str]:
@@ -71,6 +85,6 @@ setup(
         (f"share/{PACKAGE_NAME}/config", _config_files()),
     ],
     install_requires=INSTALL_REQUIRES,
-    extras_require={"test": TEST_REQUIRES},
+    extras_require=EXTRAS_REQUIRE,
     entry_points={"console_scripts": CONSOLE_SCRIPTS},
 )

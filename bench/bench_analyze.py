@@ -23,8 +23,11 @@ from typing import Any
 
 import numpy as np
 
+from fracpd_ros import topics
 from fracpd_ros.bag import BagWriter, jazzy_typestore
 from fracpd_ros.bag.analysis import analyze_bag
+from fracpd_ros.bag.custom_data import PARAMETERS_KEY
+from fracpd_ros.bag.messages import controller_state_cdr, trajectory_cdr
 from fracpd_ros.core import (
     PAPER_FRICTION_KF,
     ControllerConfig,
@@ -32,7 +35,8 @@ from fracpd_ros.core import (
     simulate_discrete,
     tracking_metrics,
 )
-from fracpd_ros.core.trajectory import profile_trajectory
+from fracpd_ros.loop.controller_state import simulation_row
+from fracpd_ros.loop.trajectory import profile_trajectory
 from fracpd_ros.paper.tables import trajectory_gains
 
 SAMPLE_TIME_S = 0.001
@@ -43,10 +47,6 @@ ARRAY = "std_msgs/msg/Float64MultiArray"
 CLOCK = "rosgraph_msgs/msg/Clock"
 JOINT_STATE = "sensor_msgs/msg/JointState"
 TRAJECTORY = "trajectory_msgs/msg/JointTrajectory"
-FIELDS = (
-    *("stamp", "trajectory_time", "position_ref", "velocity_ref", "position", "velocity"),
-    *("error", "proportional", "derivative", "fractional", "effort", "saturated"),
-)
 
 
 def _cdr(msgtype: str, message: Any) -> bytes:  # noqa: ANN401 - rosbags messages are dynamic
@@ -61,46 +61,23 @@ def write_bag(path: Path) -> tuple[int, dict[str, float]]:
         trajectory_gains()["pdd_half"], sample_time_s=SAMPLE_TIME_S, friction_kf=PAPER_FRICTION_KF
     )
     result = simulate_discrete(config, profile, T_FIN_S + SETTLE_S)
-    dim = types["std_msgs/msg/MultiArrayDimension"]
-    layout = types["std_msgs/msg/MultiArrayLayout"](
-        dim=[dim(label="axis", size=1, stride=len(FIELDS)), dim(",".join(FIELDS), len(FIELDS), 1)],
-        data_offset=0,
-    )
     empty = types["std_msgs/msg/MultiArrayLayout"](dim=[], data_offset=0)
     time_msg, header = types["builtin_interfaces/msg/Time"], types["std_msgs/msg/Header"]
-    points = [
-        types["trajectory_msgs/msg/JointTrajectoryPoint"](
-            positions=np.array(p.positions),
-            velocities=np.array(p.velocities),
-            accelerations=np.array([]),
-            effort=np.array([]),
-            time_from_start=types["builtin_interfaces/msg/Duration"](
-                *divmod(round(p.time_from_start_s * 1e9), 1_000_000_000)
-            ),
-        )
-        for p in profile_trajectory(profile, ("axis",)).points
-    ]
-    trajectory = types[TRAJECTORY](
-        header=header(stamp=time_msg(0, 0), frame_id=""), joint_names=["axis"], points=points
-    )
     with BagWriter(path) as writer:
-        topics = {
-            "/fracpd_controller/joint_trajectory": TRAJECTORY,
-            "/fracpd_controller/controller_state": ARRAY,
-            "/joint_states": JOINT_STATE,
-            "/effort_controller/commands": ARRAY,
-            "/clock": CLOCK,
+        bag_topics = {
+            topics.TRAJECTORY_TOPIC: TRAJECTORY,
+            topics.CONTROLLER_STATE_TOPIC: ARRAY,
+            topics.JOINT_STATES_TOPIC: JOINT_STATE,
+            topics.ARRAY_COMMAND_TOPIC: ARRAY,
+            topics.CLOCK_TOPIC: CLOCK,
         }
-        for topic, msgtype in topics.items():
+        for topic, msgtype in bag_topics.items():
             writer.add_topic(topic, msgtype)
-        writer.write("/fracpd_controller/joint_trajectory", 0, _cdr(TRAJECTORY, trajectory))
+        trajectory = trajectory_cdr(profile_trajectory(profile, ("axis",)))
+        writer.write(topics.TRAJECTORY_TOPIC, 0, trajectory)
         for k, t in enumerate(result.time_s):
             ns = round(float(t) * 1e9)
             stamp = time_msg(*divmod(ns, 1_000_000_000))
-            row = [float(t), float(t), result.reference[k], result.reference_velocity[k]]
-            row += [result.position[k], result.velocity[k], result.error[k], 0.0, 0.0, 0.0]
-            row += [result.command[k], 0.0]
-            state = types[ARRAY](layout=layout, data=np.array(row, dtype=np.float64))
             joints = types[JOINT_STATE](
                 header=header(stamp=stamp, frame_id=""),
                 name=["axis"],
@@ -109,13 +86,13 @@ def write_bag(path: Path) -> tuple[int, dict[str, float]]:
                 effort=np.array([result.command[k]]),
             )
             command = types[ARRAY](layout=empty, data=np.array([result.command[k]]))
-            writer.write("/clock", ns, _cdr(CLOCK, types[CLOCK](stamp)))
-            writer.write("/joint_states", ns + 1, _cdr(JOINT_STATE, joints))
-            writer.write("/effort_controller/commands", ns + 2, _cdr(ARRAY, command))
-            writer.write("/fracpd_controller/controller_state", ns + 3, _cdr(ARRAY, state))
-        writer.set_custom_data(
-            "fracpd.parameters", json.dumps({"/fracpd_controller": {"law": "pdd_half"}})
-        )
+            writer.write(topics.CLOCK_TOPIC, ns, _cdr(CLOCK, types[CLOCK](stamp)))
+            writer.write(topics.JOINT_STATES_TOPIC, ns + 1, _cdr(JOINT_STATE, joints))
+            writer.write(topics.ARRAY_COMMAND_TOPIC, ns + 2, _cdr(ARRAY, command))
+            state = controller_state_cdr(("axis",), simulation_row(result, k, sample=k))
+            writer.write(topics.CONTROLLER_STATE_TOPIC, ns + 3, state)
+        controller = {topics.node_path(topics.CONTROLLER_NODE): {"law": "pdd_half"}}
+        writer.set_custom_data(PARAMETERS_KEY, json.dumps(controller))
         count = writer.message_count
     return count, tracking_metrics(result).as_dict()
 

@@ -7,8 +7,9 @@ Two measurements, each repeated (medians reported):
   time) as separate processes, following a long trapezoid from
   ``trajectory_node``; the speed is the simulator's sample count (from its
   ``/diagnostics``) over a window of wall time, times Ts;
-- the main job: ``fracpd-bringup --mode lockstep`` (the loop plus the monitor
-  that records every ``~/controller_state``), its own real-time factor per law.
+- the main job: ``fracpd-bringup --mode lockstep`` (the loop plus the recorder
+  that records it), its own real-time factor per law (the recorder's span of
+  node time over the wall time it took).
 
 Run: ``.venv/bin/python bench/bench_lockstep.py [--repeat N] [--window S]``.
 """
@@ -30,6 +31,8 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rclpy.utilities import try_shutdown
+
+from fracpd_ros import topics
 
 SAMPLE_TIME_S = 0.006
 BIN = Path(sys.executable).parent
@@ -80,7 +83,7 @@ def loop_speed(window_s: float) -> float:
 
     def on_diagnostics(msg: DiagnosticArray) -> None:
         for status in msg.status:
-            if status.name.startswith("rotor_sim"):
+            if status.name.startswith(topics.SIMULATOR_NODE):
                 values = {kv.key: kv.value for kv in status.values}
                 samples.append((time.monotonic(), int(values["samples"])))
 

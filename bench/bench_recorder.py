@@ -33,13 +33,14 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from fracpd_ros import topics
 from fracpd_ros.bag import BagReader
 
 TOPICS = (
-    "/joint_states",
-    "/effort_controller/commands",
-    "/fracpd_controller/controller_state",
-    "/clock",
+    topics.JOINT_STATES_TOPIC,
+    topics.ARRAY_COMMAND_TOPIC,
+    topics.CONTROLLER_STATE_TOPIC,
+    topics.CLOCK_TOPIC,
 )
 RATES = (4000, 6000, 8000, 10000, 12000, 16000)
 PUBLISHER_DEPTHS = (1, 100)

@@ -7,6 +7,7 @@ import importlib.metadata
 import importlib.util
 import json
 import os
+import re
 import subprocess
 import sys
 import sysconfig
@@ -187,3 +188,26 @@ def test_installed_executable_runs(colcon_install: Path) -> None:
     # What `ros2 run fracpd_ros fracpd-paper --help` does: <prefix>/lib/<package>/<exe>.
     executable = colcon_install / PACKAGE / "lib" / PACKAGE / "fracpd-paper"
     _run([str(executable), "--help"], env=_sourced_env(colcon_install), cwd=colcon_install)
+
+
+def _requirement_names(requirements: list[str]) -> set[str]:
+    return {
+        re.split(r"[\[<>=!~; ]", r, maxsplit=1)[0].lower().replace("_", "-") for r in requirements
+    }
+
+
+def test_install_requires_state_ranges_and_the_constraints_pin_every_package() -> None:
+    # A system ROS install keeps its numpy: no exact pin in what `pip install .` asks for.
+    dist = importlib.metadata.distribution(DISTRIBUTION)
+    required = [r for r in dist.requires or [] if "extra ==" not in r]
+    assert required, "no install_requires found"
+    assert not [r for r in required if "==" in r], required
+    pinned = {}
+    for line in (REPO / "constraints.txt").read_text().splitlines():
+        if line and not line.startswith("#"):
+            name, _, version = line.partition("==")
+            pinned[name.lower().replace("_", "-")] = version
+    everything = _requirement_names(list(dist.requires or []))
+    assert everything - set(pinned) == set()
+    for name in everything:
+        assert importlib.metadata.version(name) == pinned[name], name

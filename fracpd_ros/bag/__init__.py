@@ -1,7 +1,8 @@
 """rosbag2 bags without ROS: writing (MCAP or sqlite3), reading, recovery, time series.
 
-Depends on ``rosbags`` and numpy only, so bags are written by the recorder node
-and analysed offline by the same code.
+Depends on ``rosbags``, ``mcap`` (to read bags that were never closed) and numpy,
+not on ROS, so bags are written by the recorder node and analysed offline by the
+same code.
 """
 
 from fracpd_ros.bag.errors import BagError

@@ -1,12 +1,19 @@
 """A recorded run as the paper measures it: Table 4's indexes from a bag.
 
-The controller's ``/fracpd_controller/controller_state`` gives, per sample, the
-time since the trajectory started (``trajectory_time``, τ), θ_r, θ, e_θ and the
-published M*_r (``effort``). The run is the samples with 0 <= τ <= the run's end
-(t_fin + ``settle_s``, the paper's 1 s motion + 0.5 s), and
+The controller's ``/fracpd_controller/controller_state``
+(:mod:`fracpd_ros.loop.controller_state`) gives, per sample, the time since the
+trajectory started (``trajectory_time``, τ), θ_r, θ, e_θ and the published
+M*_r (``effort``). The run is the samples with 0 <= τ <= the run's end (t_fin +
+``settle_s``, the paper's 1 s motion + 0.5 s), and
 :func:`fracpd_ros.core.tracking_metrics_from_series` gives e_max, e_mean (over
 0 <= τ <= t_fin), m_max and e_s (Σ M*_r² over the run's samples), as
-``fracpd-paper`` and ``fracpd-bringup`` compute them.
+``fracpd-paper`` computes them. ``fracpd-bringup`` reports its runs through
+this module too, so a recorded run has one set of numbers.
+
+A run is refused (:class:`~fracpd_ros.bag.BagError`, saying why) unless the bag
+holds it whole and as controlled: its first sample at its start, no update
+missing or repeated up to its end (the ``sample`` counter), and no sample at
+which the watchdog held the joint at zero effort (``live`` = 0).
 
 t_fin comes from, in this order: the caller; the trajectory recorded on
 ``/fracpd_controller/joint_trajectory`` (its last ``time_from_start``); the
@@ -18,44 +25,46 @@ run. The law and its gains come from the controller's parameters in ``custom_dat
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Final
 
 import numpy as np
-import numpy.typing as npt
 
 from fracpd_ros import topics
+from fracpd_ros.bag.custom_data import parameter_changes, run_parameters
 from fracpd_ros.bag.errors import BagError
 from fracpd_ros.bag.series import NS_PER_S, BagSeries, load_messages, load_series
-from fracpd_ros.core import CoreError, Law, TrackingMetrics, tracking_metrics_from_series
-from fracpd_ros.core.parameters import Profile, controller_gains
+from fracpd_ros.core import (
+    GAIN_SYMBOLS,
+    PAPER_SETTLE_S,
+    CoreError,
+    Law,
+    TrackingMetrics,
+    tracking_metrics_from_series,
+)
+from fracpd_ros.loop.controller_state import StateField, column_joint, column_name
+from fracpd_ros.loop.parameters import Profile, controller_gains
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
     from pathlib import Path
 
+    from fracpd_ros.aliases import BoolArray, FloatArray, ParameterValue
     from fracpd_ros.core import Gains
-    from fracpd_ros.core.parameters import ParameterValue
-
-FloatArray = npt.NDArray[np.float64]
-BoolArray = npt.NDArray[np.bool_]
 
 STATE_TOPIC: Final = topics.CONTROLLER_STATE_TOPIC
 TRAJECTORY_TOPIC: Final = topics.TRAJECTORY_TOPIC
-CONTROLLER_NODE: Final = "/fracpd_controller"
-TRAJECTORY_NODE: Final = "/fracpd_trajectory"
-PARAMETERS_KEY: Final = "fracpd.parameters"
-PARAMETER_CHANGES_KEY: Final = "fracpd.parameter_changes"
-SETTLE_S: Final = 0.5
+CONTROLLER_NODE: Final = topics.node_path(topics.CONTROLLER_NODE)
+TRAJECTORY_NODE: Final = topics.node_path(topics.TRAJECTORY_NODE)
+SETTLE_S: Final = PAPER_SETTLE_S
 """Run time after t_fin, s: Table 4's runs are the 1 s motion and 0.5 s of settling."""
 TIME_TOLERANCE_S: Final = 1e-9
-LATE_START_SAMPLES: Final = 1.5
-"""A run whose first sample is later than this many sample periods was joined late."""
+LATE_START_SAMPLES: Final = 0.5
+"""A run's first sample is its start (τ = 0, the trajectory's hand-over); one later than this
+many sample periods means the recorder joined late or lost the run's first state."""
 RESTING_SPEED_FRACTION: Final = 1e-9
 """|ω_r| below this fraction of its peak counts as at rest (t_fin from the set-point)."""
-LAW_NAMES: Final = {Law.PD: "PD", Law.PD_MU: "PD^mu", Law.PDD_HALF: "PDD^1/2"}
 
 
 @dataclass(frozen=True, slots=True)
@@ -84,10 +93,12 @@ class RunAnalysis:
         End of the run, s.
     motion_source : str
         Where t_fin comes from.
-    phases : tuple of float
-        (end of the acceleration, start of the deceleration), s, or () if unknown.
     metrics : TrackingMetrics
         e_max (rad), e_mean (rad), m_max (N·m), e_s (N²·m²).
+    missed_deadlines : int
+        Controller periods skipped during the run (0 if the bag does not count them).
+    phases : tuple of float
+        (end of the acceleration, start of the deceleration), s, or () if unknown.
 
     """
 
@@ -105,6 +116,7 @@ class RunAnalysis:
     run_end_s: float
     motion_source: str
     metrics: TrackingMetrics
+    missed_deadlines: int = 0
     phases: tuple[float, ...] = field(default=())
 
 
@@ -113,27 +125,6 @@ class _Motion:
     end_s: float
     source: str
     phases: tuple[float, ...] = ()
-
-
-def _plain(value: object) -> ParameterValue | None:
-    """A JSON parameter value in the core's form (arrays as tuples); None if unset."""
-    if isinstance(value, bool | int | float | str):
-        return value
-    if isinstance(value, list):
-        return tuple(str(v) for v in value)
-    return None
-
-
-def _parameters(series: BagSeries) -> dict[str, dict[str, ParameterValue]]:
-    """``{node: {name: value}}`` the recorder stored in ``custom_data``."""
-    loaded: dict[str, dict[str, object]] = json.loads(
-        series.info.custom_data.get(PARAMETERS_KEY, "{}")
-    )
-    plain: dict[str, dict[str, ParameterValue]] = {}
-    for node, values in loaded.items():
-        converted = {name: _plain(value) for name, value in values.items()}
-        plain[node] = {name: value for name, value in converted.items() if value is not None}
-    return plain
 
 
 def _gains(parameters: Mapping[str, ParameterValue] | None) -> Gains | None:
@@ -147,13 +138,8 @@ def _gains(parameters: Mapping[str, ParameterValue] | None) -> Gains | None:
 
 def gains_label(gains: Gains) -> str:
     """``PDD^1/2  Kp=0.25 Kd=0.03527 Khd=0.127``: the law and the gains it uses."""
-    terms = {
-        Law.PD: (("Kd", gains.kd),),
-        Law.PD_MU: (("Kfd", gains.kfd), ("mu", gains.mu)),
-        Law.PDD_HALF: (("Kd", gains.kd), ("Khd", gains.khd)),
-    }[gains.law]
-    text = " ".join(f"{name}={value:.4g}" for name, value in (("Kp", gains.kp), *terms))
-    return f"{LAW_NAMES[gains.law]}  {text}"
+    text = " ".join(f"{GAIN_SYMBOLS[name]}={value:.4g}" for name, value in gains.own().items())
+    return f"{gains.law.info.label}  {text}"
 
 
 def _recorded_motion(path: Path, series: BagSeries) -> _Motion | None:
@@ -192,8 +178,8 @@ def _setpoint_motion(tau: FloatArray, velocity_ref: FloatArray) -> _Motion:
     return _Motion(end, "set-point (last sample with velocity_ref != 0)")
 
 
-def _column(series: BagSeries, joint: str, name: str) -> FloatArray:
-    return series.topic(STATE_TOPIC).column(f"{joint}.{name}")
+def _column(series: BagSeries, joint: str, name: StateField) -> FloatArray:
+    return series.topic(STATE_TOPIC).column(column_name(joint, name))
 
 
 def _check_complete(  # noqa: PLR0913 - the run, and where it lies in the bag
@@ -205,33 +191,52 @@ def _check_complete(  # noqa: PLR0913 - the run, and where it lies in the bag
     *,
     run_end_s: float,
 ) -> None:
-    """Raise unless the run's samples start at its start and none is missing, up to its end."""
+    """Raise unless the run starts at its start, no update is lost or repeated, none held."""
     spacing = float(np.median(np.diff(tau_run))) if tau_run.size > 1 else 0.0
     if tau_run.size < 2 or tau_run[0] > LATE_START_SAMPLES * spacing + TIME_TOLERANCE_S:  # noqa: PLR2004
         first = tau_run[0] if tau_run.size else math.nan
         msg = (
             f"bag {path}: the run's first recorded sample is at τ = {first:.4g} s, not at its "
-            "start: the recorder joined after the run began"
+            "start (τ = 0): the recorder joined after the run began, or lost its first state"
         )
         raise BagError(msg)
-    count = series.topic(STATE_TOPIC).columns.get(f"{joint}.sample")
-    if count is None:
-        return  # not the controller's layout: no update counter to check against
-    gaps = np.diff(count[in_run]) - 1.0
-    missing = int(np.sum(gaps[gaps > 0.0]))
-    # States lost at the end of the run leave no gap inside it: compare the last one
-    # with the next update recorded, counting only the lost updates due by run end.
-    last = int(np.nonzero(in_run)[0][-1])
-    if last + 1 < count.size and (tail := count[last + 1] - count[last] - 1.0) > 0.0:
-        due = math.floor((run_end_s - tau_run[-1] + TIME_TOLERANCE_S) / spacing)
-        missing += min(int(tail), due)
-    if missing:
-        msg = f"bag {path}: {missing} controller states of the run are missing from the bag"
+    columns = series.topic(STATE_TOPIC).columns
+    count = columns.get(column_name(joint, StateField.SAMPLE))
+    if count is not None:
+        steps = np.diff(count[in_run])
+        if repeated := int(np.sum(steps <= 0.0)):
+            msg = f"bag {path}: {repeated} controller states of the run are repeated in the bag"
+            raise BagError(msg)
+        missing = int(np.sum(steps - 1.0))
+        # States lost at the end of the run leave no gap inside it: compare the last one
+        # with the next update recorded, counting only the lost updates due by run end.
+        last = int(np.nonzero(in_run)[0][-1])
+        if last + 1 < count.size and (tail := count[last + 1] - count[last] - 1.0) > 0.0:
+            due = math.floor((run_end_s - tau_run[-1] + TIME_TOLERANCE_S) / spacing)
+            missing += min(int(tail), due)
+        if missing:
+            msg = f"bag {path}: {missing} controller states of the run are missing from the bag"
+            raise BagError(msg)
+    live = columns.get(column_name(joint, StateField.LIVE))
+    if live is not None and (held := int(np.sum(live[in_run] == 0.0))):
+        msg = (
+            f"bag {path}: the watchdog held {joint} at zero effort for {held} of "
+            f"{tau_run.size} samples of the run (its joint states came late or not at all)"
+        )
         raise BagError(msg)
+
+
+def _missed_deadlines(series: BagSeries, joint: str, in_run: BoolArray) -> int:
+    """Periods the controller skipped during the run, from its running count."""
+    missed = series.topic(STATE_TOPIC).columns.get(column_name(joint, StateField.MISSED_DEADLINES))
+    if missed is None:
+        return 0
+    run = missed[in_run]
+    return int(run[-1] - run[0]) if np.all(np.isfinite(run[[0, -1]])) else 0
 
 
 def _joint(series: BagSeries, joint: str | None) -> str:
-    joints = list(dict.fromkeys(c.rsplit(".", 1)[0] for c in series.topic(STATE_TOPIC).columns))
+    joints = list(dict.fromkeys(column_joint(c) for c in series.topic(STATE_TOPIC).columns))
     if joint is None:
         if not joints:
             msg = f"bag {series.info.path}: {STATE_TOPIC} holds no labelled joint rows"
@@ -275,15 +280,15 @@ def analyze_bag(
         raise BagError(msg)
     series = load_series(path, [STATE_TOPIC])
     chosen = _joint(series, joint)
-    tau = _column(series, chosen, "trajectory_time")
-    parameters = _parameters(series)
+    tau = _column(series, chosen, StateField.TRAJECTORY_TIME)
+    parameters = run_parameters(series.info)
     controller = parameters.get(CONTROLLER_NODE)
     motion = (
         _Motion(motion_end_s, "given")
         if motion_end_s is not None
         else _recorded_motion(path, series)
         or _parameter_motion(parameters.get(TRAJECTORY_NODE))
-        or _setpoint_motion(tau, _column(series, chosen, "velocity_ref"))
+        or _setpoint_motion(tau, _column(series, chosen, StateField.VELOCITY_REF))
     )
     run_end = motion.end_s + settle_s
     started = np.isfinite(tau)
@@ -300,8 +305,8 @@ def analyze_bag(
     tau_run = tau[in_run]
     _check_complete(path, series, chosen, in_run, tau_run, run_end_s=run_end)
     error, effort = (
-        _column(series, chosen, "error")[in_run],
-        _column(series, chosen, "effort")[in_run],
+        _column(series, chosen, StateField.ERROR)[in_run],
+        _column(series, chosen, StateField.EFFORT)[in_run],
     )
     if motion.end_s > 0.0:
         window = tau_run <= motion.end_s + TIME_TOLERANCE_S
@@ -319,21 +324,21 @@ def analyze_bag(
     else:
         law = None
         label = f"{path.name} (the bag names no control law)"
-    changes = json.loads(series.info.custom_data.get(PARAMETER_CHANGES_KEY, "[]"))
     return RunAnalysis(
         bag=path,
         joint=chosen,
         law=law,
         label=label,
-        parameter_changes=sum(1 for c in changes if c[1] == CONTROLLER_NODE),
+        parameter_changes=sum(1 for c in parameter_changes(series.info) if c[1] == CONTROLLER_NODE),
         time_s=tau_run,
-        position_ref=_column(series, chosen, "position_ref")[in_run],
-        position=_column(series, chosen, "position")[in_run],
+        position_ref=_column(series, chosen, StateField.POSITION_REF)[in_run],
+        position=_column(series, chosen, StateField.POSITION)[in_run],
         error=error,
         effort=effort,
         motion_end_s=motion.end_s,
         run_end_s=run_end,
         motion_source=motion.source,
         metrics=metrics,
+        missed_deadlines=_missed_deadlines(series, chosen, in_run),
         phases=motion.phases,
     )

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -18,16 +19,11 @@ import numpy as np
 
 from fracpd_ros.bag.analysis import SETTLE_S, RunAnalysis, analyze_bag
 from fracpd_ros.bag.errors import BagError
+from fracpd_ros.core import TRACKING_COLUMNS
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
-_COLUMNS = (
-    ("e_max", "e_max [rad]"),
-    ("e_mean", "e_mean [rad]"),
-    ("m_max", "M*_max [Nm]"),
-    ("e_s", "E_s [N2m2s]"),
-)
 CSV_HEADER = ("time_s", "position_ref_rad", "position_rad", "error_rad", "effort_nm")
 
 
@@ -66,11 +62,15 @@ def render(runs: Sequence[RunAnalysis]) -> str:
     """The metrics of every run as a text table, with the law and gains of each."""
     names = run_names(runs)
     width = max(len(n) for n in names) + 2
-    header = f"{'bag':<{width}}" + "".join(f"{label:>14}" for _, label in _COLUMNS) + "  law"
+    header = (
+        f"{'bag':<{width}}"
+        + "".join(f"{label:>14}" for label in TRACKING_COLUMNS.values())
+        + "  law"
+    )
     lines = [header]
     for name, run in zip(names, runs, strict=True):
         values = run.metrics.as_dict()
-        cells = "".join(f"{values[key]:>14.4f}" for key, _ in _COLUMNS)
+        cells = "".join(f"{values[key]:>14.4f}" for key in TRACKING_COLUMNS)
         lines.append(f"{name:<{width}}{cells}  {run.label}")
     lines.append("")
     for name, run in zip(names, runs, strict=True):
@@ -118,7 +118,12 @@ def write_csv(directory: Path, runs: Sequence[RunAnalysis]) -> list[Path]:
     return written
 
 
-def _check_outputs(args: argparse.Namespace) -> str | None:
+def _check_options(args: argparse.Namespace) -> str | None:
+    """What is wrong with the options, naming the flag; None if nothing."""
+    if args.t_fin is not None and not (math.isfinite(args.t_fin) and args.t_fin >= 0.0):
+        return f"--t-fin {args.t_fin:g}: must be a finite time >= 0 s (0: a step)"
+    if not (math.isfinite(args.settle) and args.settle >= 0.0):
+        return f"--settle {args.settle:g}: must be a finite time >= 0 s"
     for option, directory in (("--plots", args.plots), ("--csv", args.csv)):
         if directory is not None and directory.exists() and not directory.is_dir():
             return f"{option} {directory}: exists and is not a directory"
@@ -130,7 +135,7 @@ def _check_outputs(args: argparse.Namespace) -> str | None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``fracpd-analyze``: 0 if every bag was analysed, 1 if one failed."""
     args = build_parser().parse_args(argv)
-    if (problem := _check_outputs(args)) is not None:
+    if (problem := _check_options(args)) is not None:
         print(f"fracpd-analyze: {problem}", file=sys.stderr)
         return 2
     started = time.perf_counter()

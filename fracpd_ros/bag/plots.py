@@ -17,8 +17,6 @@ from typing import TYPE_CHECKING, Final
 
 import matplotlib.pyplot as plt
 
-from fracpd_ros.paper.plots import LAW_COLOURS, LAW_LABELS
-
 if TYPE_CHECKING:
     from collections.abc import Sequence
     from pathlib import Path
@@ -40,14 +38,13 @@ def _style(runs: Sequence[RunAnalysis]) -> list[tuple[str, str]]:
         law = run.law.value if run.law is not None else ""
         count = seen.get(law, 0)
         seen[law] = count + 1
-        styles.append(
-            (LAW_COLOURS.get(law, UNKNOWN_LAW_COLOUR), LINE_STYLES[count % len(LINE_STYLES)])
-        )
+        colour = run.law.info.colour if run.law is not None else UNKNOWN_LAW_COLOUR
+        styles.append((colour, LINE_STYLES[count % len(LINE_STYLES)]))
     return styles
 
 
 def _label(run: RunAnalysis) -> str:
-    law = LAW_LABELS[run.law.value] if run.law is not None else "?"
+    law = run.law.info.tex if run.law is not None else "?"
     return f"{law}: {run.bag.name}"
 
 

@@ -1,49 +1,85 @@
 """Reading rosbag2 bags, including bags whose writer was killed before closing them.
 
-A closed bag (it has ``metadata.yaml``) is read with ``rosbags``' Reader. A bag
-that was never closed (writer killed, power cut, disk full) has no
-metadata.yaml, and its storage file no index:
+A closed bag (it has ``metadata.yaml``) is read with ``rosbags``' Reader, also
+when rosbag2 split it into several storage files, compressed those files
+(``--compression-mode file``), its messages, or its MCAP chunks. A bag that was
+never closed (writer killed, power cut, disk full) has no metadata.yaml, and its
+last storage file no index:
 
 - MCAP: no summary and no footer, so ``rosbags``' Reader and ``mcap``'s seeking
-  reader reject it ("File end magic is invalid"); ``mcap``'s ``NonSeekingReader``
-  (``log_time_order=False``) streams it up to the last complete chunk, then
-  raises ``EndOfFile``; rosbag2's C++ reader falls back to a scan. Here the
-  records are scanned up to the last complete one: every flushed chunk is read.
+  reader reject it ("File end magic is invalid"). ``mcap``'s ``StreamReader``
+  reads the records in file order, through the file one record (or chunk, zstd
+  and lz4 chunks decompressed) at a time, up to where the file was cut: every
+  record before the cut is complete, so every flushed chunk is read.
 - sqlite3: the database holds every committed flush; a transaction cut by the
   kill is rolled back (on a private copy, so the original stays as it was).
+
+Such a bag may hold several storage files, which rosbag2 names
+``<name>_<index>.mcap`` (or ``.db3``) as it splits the bag, and, under file
+compression, compresses to ``<name>_<index>.mcap.zstd`` once closed: each is
+read in split-index order.
 
 :func:`recover_bag` writes such a bag out again as a closed, indexed bag.
 """
 
 from __future__ import annotations
 
+import contextlib
+import re
 import shutil
 import sqlite3
 import struct
+import sys
 import tempfile
 from contextlib import ExitStack
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, NamedTuple, Self, cast
+from typing import IO, TYPE_CHECKING, Final, NamedTuple, Protocol, Self, cast
 
+from mcap.exceptions import EndOfFile, InvalidMagic, McapError
+from mcap.records import Channel, Chunk, DataEnd, Header, Message, Schema
+from mcap.stream_reader import StreamReader, breakup_chunk
 from rosbags.rosbag2 import Reader, ReaderError
-from rosbags.rosbag2.metadata import parse_qos
+from zstandard import ZstdError
 
+from fracpd_ros.bag._rosbags_compat import custom_data, qos_profiles
 from fracpd_ros.bag.errors import BagError
 from fracpd_ros.bag.writer import BagWriter, StorageFormat
 
+if sys.version_info >= (3, 14):
+    from compression import zstd
+else:
+    from backports import zstd
+
 if TYPE_CHECKING:
-    from collections.abc import Collection, Iterator
+    from collections.abc import Collection, Iterator, Sequence
     from types import TracebackType
 
+    from mcap.records import McapRecord
     from rosbags.interfaces import Connection, ConnectionExtRosbag2, Qos
 
-_MCAP_MAGIC = b"\x89MCAP0\r\n"
-_OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK, _OP_DATA_END = 0x03, 0x04, 0x05, 0x06, 0x0F
-_RECORD_HEAD = 9  # opcode (1 byte) + length (uint64)
-_U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
-_MESSAGE_HEAD = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
-_CHUNK_HEAD = struct.Struct("<QQQI")  # start time, end time, uncompressed size, crc
+_COMPRESSED_SUFFIX: Final = ".zstd"
+"""Name suffix rosbag2 gives a storage file it compressed (zstd, its one file compression)."""
+_STORAGE_NAME: Final = re.compile(
+    r".+?(?:_(?P<index>\d+))?"
+    rf"(?P<suffix>{'|'.join(re.escape(f.suffix) for f in StorageFormat)})"
+    rf"(?P<compressed>{re.escape(_COMPRESSED_SUFFIX)})?"
+)
+_SQLITE_COMPANIONS: Final = ("", "-journal", "-wal")
+"""Name suffixes of a sqlite3 database file, its rollback journal and its write-ahead log."""
+_CHUNK_COMPRESSIONS: Final = ("", "lz4", "zstd")
+"""Chunk compressions mcap decompresses (it would read the bytes of any other as records)."""
+_DAMAGE_ERRORS: Final = (
+    McapError,
+    ValueError,
+    RuntimeError,
+    struct.error,
+    ZstdError,
+    zstd.ZstdError,
+)
+"""What mcap, lz4 (RuntimeError) and zstd raise on damaged (not cut) data."""
+_ZSTD_FILE_ERRORS: Final = (EOFError, zstd.ZstdError)
+"""What reading a compressed storage file raises when it is cut or damaged."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -117,14 +153,73 @@ class RawMessage(NamedTuple):
     data: bytes
 
 
-def _storage_file(path: Path) -> tuple[StorageFormat, Path]:
-    files = [*path.glob("*.mcap"), *path.glob("*.db3")]
-    if len(files) != 1:
-        found = ", ".join(sorted(f.name for f in files)) or "none"
-        msg = f"bag {path}: expected one .mcap or .db3 storage file, found {found}"
-        raise BagError(msg)
-    storage = StorageFormat.MCAP if files[0].suffix == ".mcap" else StorageFormat.SQLITE3
-    return storage, files[0]
+class _StorageFile(NamedTuple):
+    """A storage file of a bag directory, as its name describes it."""
+
+    path: Path
+    storage: StorageFormat
+    split_index: int | None  # None: not named <name>_<index>
+    compressed: bool  # rosbag2 file compression
+
+
+def _storage_files(bag: Path) -> list[_StorageFile]:
+    formats = {f.suffix: f for f in StorageFormat}
+    files = []
+    for path in sorted(bag.iterdir()):
+        if path.is_file() and (match := _STORAGE_NAME.fullmatch(path.name)):
+            index = match["index"]
+            files.append(
+                _StorageFile(
+                    path,
+                    formats[match["suffix"]],
+                    None if index is None else int(index),
+                    match["compressed"] is not None,
+                )
+            )
+    return files
+
+
+def _names(files: Collection[_StorageFile]) -> str:
+    return ", ".join(f.path.name for f in files)
+
+
+def _storage_format(bag: Path, files: Collection[_StorageFile]) -> StorageFormat:
+    formats = {f.storage for f in files}
+    if len(formats) == 1:
+        return formats.pop()
+    if formats:
+        msg = f"bag {bag}: storage files of mixed formats ({_names(files)}); a bag has one"
+    else:
+        suffixes = " or ".join(f.suffix for f in StorageFormat)
+        msg = f"bag {bag}: expected one {suffixes} storage file, found none"
+    raise BagError(msg)
+
+
+def _split_order(bag: Path, files: list[_StorageFile]) -> list[_StorageFile]:
+    """The storage files of a bag that was not closed, in the order rosbag2 wrote them."""
+    if len(files) == 1:
+        return files
+    by_index: dict[int, list[_StorageFile]] = {}
+    for file in files:
+        if file.split_index is None:
+            msg = (
+                f"bag {bag}: cannot order its storage files {_names(files)}: {file.path.name} "
+                "has no split index (rosbag2 names them <name>_<index>, from 0)"
+            )
+            raise BagError(msg)
+        by_index.setdefault(file.split_index, []).append(file)
+    ordered = []
+    for index in sorted(by_index):
+        # rosbag2 compresses a split file once closed, then deletes it: killed in
+        # between, both are there, and the uncompressed one is complete.
+        chosen = [f for f in by_index[index] if not f.compressed] or by_index[index]
+        if len(chosen) > 1:
+            msg = (
+                f"bag {bag}: split index {index} names {_names(chosen)}; cannot tell which to read"
+            )
+            raise BagError(msg)
+        ordered.extend(chosen)
+    return ordered
 
 
 def _topic_info(connection: Connection) -> TopicInfo:
@@ -138,86 +233,164 @@ def _topic_info(connection: Connection) -> TopicInfo:
     )
 
 
-class _McapScan:
-    """Records of an MCAP file up to the last complete one, top level and inside chunks."""
+def _add_topic(bag: Path, topics: dict[str, TopicInfo], topic: TopicInfo, source: str) -> None:
+    """Add ``topic`` (found in ``source``) to ``topics``, or its messages to the known one."""
+    known = topics.get(topic.topic)
+    if known is None:
+        topics[topic.topic] = topic
+    elif known.msgtype != topic.msgtype:
+        msg = (
+            f"bag {bag}: topic {topic.topic} is {known.msgtype}, but {topic.msgtype} in "
+            f"{source}; a topic has one type"
+        )
+        raise BagError(msg)
+    else:
+        count = known.message_count + topic.message_count
+        topics[topic.topic] = replace(known, message_count=count)
 
-    def __init__(self, path: Path, buffer: memoryview) -> None:
-        if bytes(buffer[: len(_MCAP_MAGIC)]) != _MCAP_MAGIC:
-            msg = f"{path}: not an MCAP file (bad magic)"
+
+class _Readable(Protocol):
+    def read(self, size: int, /) -> bytes: ...
+
+
+class _WholeReads:
+    """A binary file whose reads return every byte asked for, or raise ``EndOfFile``.
+
+    mcap's reader unpacks fixed-size fields from what it reads: in a file cut by
+    a kill, a short read would surface as a struct or decoding error instead.
+    """
+
+    def __init__(self, stream: _Readable) -> None:
+        self._stream = stream
+
+    def read(self, size: int) -> bytes:
+        """The next ``size`` bytes.
+
+        Raises
+        ------
+        mcap.exceptions.EndOfFile
+            The file ends first.
+
+        """
+        data = self._stream.read(size)
+        if len(data) < size:
+            raise EndOfFile
+        return data
+
+
+class _McapSalvage:
+    """The MCAP storage files of a bag that was never closed, each read up to where it was cut.
+
+    Parameters
+    ----------
+    bag : pathlib.Path
+        Bag directory (named in errors).
+    files : collections.abc.Sequence of _StorageFile
+        Its storage files, in split order.
+
+    """
+
+    def __init__(self, bag: Path, files: Sequence[_StorageFile]) -> None:
+        self.bag = bag
+        self.files = tuple(files)
+        self.topics: dict[str, TopicInfo] = {}
+        """Topics as their channels define them (message count 0), filled by :meth:`messages`."""
+        self.readable: set[Path] = set()
+        """Files whose MCAP header is complete, filled by :meth:`messages`."""
+
+    def messages(self) -> Iterator[RawMessage]:
+        """Every complete message, in file order.
+
+        Raises
+        ------
+        BagError
+            A file is not MCAP, is damaged, or uses a chunk compression mcap does not read.
+
+        """
+        for file in self.files:
+            msgtypes: dict[int, str] = {}  # schema id to message type: ids are per file
+            topics: dict[int, str] = {}  # channel id to topic
+            for record in self._records(file):
+                if isinstance(record, Header):
+                    self.readable.add(file.path)
+                elif isinstance(record, Schema):
+                    msgtypes[record.id] = record.name
+                elif isinstance(record, Channel):
+                    topics[record.id] = self._define(file.path.name, record, msgtypes)
+                elif isinstance(record, Message):
+                    topic = topics.get(record.channel_id)
+                    if topic is None:
+                        msg = (
+                            f"bag {self.bag}: {file.path.name} holds a message on channel "
+                            f"{record.channel_id}, which it does not define before"
+                        )
+                        raise BagError(msg)
+                    yield RawMessage(topic, record.log_time, record.data)
+
+    def _define(self, name: str, channel: Channel, msgtypes: dict[int, str]) -> str:
+        msgtype = msgtypes.get(channel.schema_id)
+        if msgtype is None:
+            msg = (
+                f"bag {self.bag}: {name}: channel {channel.id} ({channel.topic}) has schema "
+                f"{channel.schema_id}, which the file does not define before it"
+            )
             raise BagError(msg)
-        self.path = path
-        self.buffer = buffer
-        self.schemas: dict[int, str] = {}
-        self.channels: dict[int, tuple[str, int, dict[str, str]]] = {}
+        try:
+            offered_qos = qos_profiles(channel.metadata.get("offered_qos_profiles", ""))
+        except ReaderError as exc:
+            msg = f"bag {self.bag}: {name}: channel {channel.id} ({channel.topic}): {exc}"
+            raise BagError(msg) from exc
+        type_hash = channel.metadata.get("topic_type_hash", "")
+        topic = TopicInfo(channel.topic, msgtype, 0, type_hash, offered_qos)
+        _add_topic(self.bag, self.topics, topic, name)
+        return channel.topic
 
-    @staticmethod
-    def _records(buffer: memoryview, start: int) -> Iterator[tuple[int, memoryview]]:
-        pos = start
-        while pos + _RECORD_HEAD <= len(buffer):
-            end = pos + _RECORD_HEAD + _U64.unpack_from(buffer, pos + 1)[0]
-            if end > len(buffer):
-                return  # cut by the kill: everything before it is complete
-            yield buffer[pos], buffer[pos + _RECORD_HEAD : end]
-            pos = end
+    def _records(self, file: _StorageFile) -> Iterator[McapRecord]:
+        """Records of ``file``, those of its chunks in their place, up to its data end or cut."""
+        name = file.path.name
+        try:
+            with zstd.open(file.path, "rb") if file.compressed else file.path.open("rb") as stream:
+                reader = StreamReader(cast("IO[bytes]", _WholeReads(stream)), emit_chunks=True)
+                for record in reader.records:
+                    if isinstance(record, DataEnd):
+                        return  # the summary after it repeats definitions, holds no message
+                    if isinstance(record, Chunk):
+                        yield from self._chunk_records(name, record)
+                    else:
+                        yield record
+        except (EndOfFile, EOFError):
+            return  # cut by the kill: every record before the cut is complete
+        except InvalidMagic as exc:
+            msg = f"bag {self.bag}: {name} is not an MCAP file (bad magic)"
+            raise BagError(msg) from exc
+        except OSError as exc:
+            msg = f"bag {self.bag}: cannot read {name}: {exc.strerror}"
+            raise BagError(msg) from exc
+        except _DAMAGE_ERRORS as exc:
+            msg = f"bag {self.bag}: {name} is damaged: {exc}"
+            raise BagError(msg) from exc
 
-    @staticmethod
-    def _string(body: memoryview, pos: int) -> tuple[str, int]:
-        size = _U32.unpack_from(body, pos)[0]
-        return bytes(body[pos + 4 : pos + 4 + size]).decode(), pos + 4 + size
-
-    def _define(self, opcode: int, body: memoryview) -> None:
-        if opcode == _OP_SCHEMA:
-            name, _ = self._string(body, 2)
-            self.schemas[_U16.unpack_from(body, 0)[0]] = name
-        elif opcode == _OP_CHANNEL:
-            channel_id, schema_id = _U16.unpack_from(body, 0)[0], _U16.unpack_from(body, 2)[0]
-            topic, pos = self._string(body, 4)
-            _, pos = self._string(body, pos)  # message encoding: always cdr for rosbag2
-            end = pos + 4 + _U32.unpack_from(body, pos)[0]
-            pos += 4
-            metadata: dict[str, str] = {}
-            while pos < end:
-                key, pos = self._string(body, pos)
-                metadata[key], pos = self._string(body, pos)
-            self.channels[channel_id] = (topic, schema_id, metadata)
-
-    def messages(self) -> Iterator[tuple[int, int, memoryview]]:
-        """(channel id, log time in ns, CDR bytes) in file order; defines schemas/channels."""
-        for opcode, body in self._records(self.buffer, len(_MCAP_MAGIC)):
-            if opcode == _OP_DATA_END:
-                return
-            if opcode == _OP_CHUNK:
-                yield from self._chunk(body)
-            elif opcode == _OP_MESSAGE:
-                yield self._message(body)
-            else:
-                self._define(opcode, body)
-
-    def _chunk(self, body: memoryview) -> Iterator[tuple[int, int, memoryview]]:
-        compression, pos = self._string(body, _CHUNK_HEAD.size)
-        if compression:
-            msg = f"{self.path}: chunk compression {compression!r} is not read by the salvage scan"
+    def _chunk_records(self, name: str, chunk: Chunk) -> list[McapRecord]:
+        if chunk.compression not in _CHUNK_COMPRESSIONS:
+            msg = (
+                f"bag {self.bag}: {name} holds a chunk compressed with "
+                f"{chunk.compression!r}; mcap reads uncompressed, lz4 and zstd chunks"
+            )
             raise BagError(msg)
-        size = _U64.unpack_from(body, pos)[0]
-        inner = body[pos + 8 : pos + 8 + size]
-        for opcode, record in self._records(inner, 0):
-            if opcode == _OP_MESSAGE:
-                yield self._message(record)
-            else:
-                self._define(opcode, record)
-
-    @staticmethod
-    def _message(body: memoryview) -> tuple[int, int, memoryview]:
-        channel_id, _, log_time, _ = _MESSAGE_HEAD.unpack_from(body, 0)
-        return channel_id, log_time, body[_MESSAGE_HEAD.size :]
+        try:
+            return breakup_chunk(chunk, validate_crc=True)
+        except _DAMAGE_ERRORS as exc:  # the chunk is whole, so this is damage, not a cut
+            msg = f"bag {self.bag}: {name} holds a damaged chunk: {exc}"
+            raise BagError(msg) from exc
 
 
 class BagReader:
     """Read a bag directory, closed or not (see the module notes).
 
     Use as a context manager; :attr:`info` describes the bag and
-    :meth:`messages` yields its messages in receive-time order (file order for a
-    bag that was not closed, which the recorder writes in receive order).
+    :meth:`messages` yields its messages in receive-time order (for a bag that
+    was not closed, in file order, storage files in split order: the order
+    they were written in, which is receive order for the recorder).
 
     Parameters
     ----------
@@ -237,8 +410,8 @@ class BagReader:
             msg = f"bag {self.path}: no such directory"
             raise BagError(msg)
         self._stack = ExitStack()
-        self._reader: Reader | None = None
-        self._scan_file: Path | None = None
+        self._readers: list[Reader] = []
+        self._salvage: _McapSalvage | None = None
         try:
             self.info = self._open()
         except BaseException:
@@ -246,73 +419,87 @@ class BagReader:
             raise
 
     def _open(self) -> BagInfo:
-        closed = (self.path / "metadata.yaml").is_file()
-        storage, storage_file = _storage_file(self.path)
-        if storage is StorageFormat.MCAP and not closed:
-            self._scan_file = storage_file
-            return self._scan_info(storage_file)
-        source: Path = self.path
-        if not closed:
-            source = self._rolled_back_copy(storage_file)
-        try:
-            reader = Reader(source)
-            reader.open()
-        except (ReaderError, OSError) as exc:
-            msg = f"bag {self.path}: cannot read: {exc}"
-            raise BagError(msg) from exc
-        self._stack.callback(reader.close)
-        self._reader = reader
-        metadata = reader.storage.metadata
+        files = _storage_files(self.path)
+        storage = _storage_format(self.path, files)
+        if (self.path / "metadata.yaml").is_file():
+            return self._open_with_rosbags(storage, [self.path], closed=True)
+        ordered = _split_order(self.path, files)
+        if storage is StorageFormat.MCAP:
+            self._salvage = _McapSalvage(self.path, ordered)
+            return self._salvage_info(self._salvage)
+        scratch = Path(self._stack.enter_context(tempfile.TemporaryDirectory()))
+        copies = [self._rolled_back_copy(database, scratch) for database in ordered]
+        return self._open_with_rosbags(storage, copies, closed=False)
+
+    def _open_with_rosbags(
+        self, storage: StorageFormat, sources: list[Path], *, closed: bool
+    ) -> BagInfo:
+        """Open ``sources`` (the bag directory, or storage files in order) with rosbags."""
+        for source in sources:
+            try:
+                reader = Reader(source)
+                reader.open()
+            except (ReaderError, OSError, *_ZSTD_FILE_ERRORS) as exc:
+                msg = f"bag {self.path}: cannot read: {exc}"
+                raise BagError(msg) from exc
+            self._stack.callback(reader.close)
+            self._readers.append(reader)
+        topics: dict[str, TopicInfo] = {}
+        for source, reader in zip(sources, self._readers, strict=True):
+            for connection in reader.connections:
+                _add_topic(self.path, topics, _topic_info(connection), source.name)
+        counted = [r for r in self._readers if r.message_count]
         return BagInfo(
             path=self.path,
             storage=storage,
             closed=closed,
-            message_count=reader.message_count,
-            start_ns=reader.start_time if reader.message_count else 0,
-            end_ns=reader.end_time - 1 if reader.message_count else 0,
-            topics={c.topic: _topic_info(c) for c in reader.connections},
-            custom_data=dict(metadata.custom or {}),
-            ros_distro=metadata.ros_distro or "",
+            message_count=sum(r.message_count for r in counted),
+            start_ns=min((r.start_time for r in counted), default=0),
+            end_ns=max((r.end_time - 1 for r in counted), default=0),
+            topics=topics,
+            custom_data=custom_data(self._readers[0]) if closed else {},
+            ros_distro=(self._readers[0].ros_distro or "") if closed else "",
         )
 
-    def _rolled_back_copy(self, database: Path) -> Path:
-        """Copy of an unclosed sqlite3 bag with its cut transaction rolled back."""
-        scratch = Path(self._stack.enter_context(tempfile.TemporaryDirectory()))
-        for source in self.path.glob(f"{database.name}*"):  # the database and its journal
-            shutil.copy2(source, scratch / source.name)
-        copy = scratch / database.name
+    def _rolled_back_copy(self, database: _StorageFile, scratch: Path) -> Path:
+        """Copy in ``scratch`` of an unclosed sqlite3 storage file, cut transaction rolled back."""
+        name = database.path.name
+        copy = scratch / name.removesuffix(_COMPRESSED_SUFFIX)
         try:
-            with sqlite3.connect(copy) as connection:  # opening rolls a hot journal back
+            if database.compressed:  # closed by rosbag2 before it compressed it: no journal
+                with zstd.open(database.path, "rb") as source, copy.open("wb") as target:
+                    shutil.copyfileobj(source, target)
+            else:
+                for companion in _SQLITE_COMPANIONS:
+                    source_path = database.path.with_name(name + companion)
+                    if source_path.exists():
+                        shutil.copy2(source_path, scratch / source_path.name)
+            # Reading rolls a hot journal back (rosbags opens databases immutable: it would not).
+            with contextlib.closing(sqlite3.connect(copy)) as connection:
                 connection.execute("SELECT count(*) FROM messages").fetchone()
+        except (OSError, *_ZSTD_FILE_ERRORS) as exc:
+            msg = f"bag {self.path}: cannot copy {name}: {exc}"
         except sqlite3.Error as exc:
-            msg = f"bag {self.path}: sqlite3 storage is unreadable: {exc}"
-            raise BagError(msg) from exc
-        return copy
+            msg = f"bag {self.path}: sqlite3 storage {name} is unreadable: {exc}"
+        else:
+            return copy
+        raise BagError(msg)
 
-    def _scan(self, storage_file: Path) -> _McapScan:
-        try:
-            content = storage_file.read_bytes()
-        except OSError as exc:
-            msg = f"bag {self.path}: cannot read {storage_file.name}: {exc.strerror}"
-            raise BagError(msg) from exc
-        return _McapScan(storage_file, memoryview(content))
-
-    def _scan_info(self, storage_file: Path) -> BagInfo:
-        scan = self._scan(storage_file)
-        counts: dict[int, int] = {}
+    def _salvage_info(self, salvage: _McapSalvage) -> BagInfo:
+        counts: dict[str, int] = {}
         first, last = 2**63 - 1, 0
-        for channel_id, log_time, _ in scan.messages():
-            counts[channel_id] = counts.get(channel_id, 0) + 1
-            first, last = min(first, log_time), max(last, log_time)
-        topics = {}
-        for channel_id, (topic, schema_id, metadata) in scan.channels.items():
-            topics[topic] = TopicInfo(
-                topic=topic,
-                msgtype=scan.schemas[schema_id],
-                message_count=counts.get(channel_id, 0),
-                type_hash=metadata.get("topic_type_hash", ""),
-                offered_qos=tuple(parse_qos(metadata.get("offered_qos_profiles", ""))),
+        for message in salvage.messages():
+            counts[message.topic] = counts.get(message.topic, 0) + 1
+            first, last = min(first, message.log_time_ns), max(last, message.log_time_ns)
+        if not salvage.readable:
+            sizes = ", ".join(
+                f"{f.path.name} ({f.path.stat().st_size} bytes)" for f in salvage.files
             )
+            msg = (
+                f"bag {self.path}: nothing readable: its storage files end within their MCAP "
+                f"header ({sizes}), as when the writer is killed before its first flush"
+            )
+            raise BagError(msg)
         total = sum(counts.values())
         return BagInfo(
             path=self.path,
@@ -321,11 +508,14 @@ class BagReader:
             message_count=total,
             start_ns=first if total else 0,
             end_ns=last,
-            topics=topics,
+            topics={
+                name: replace(topic, message_count=counts.get(name, 0))
+                for name, topic in salvage.topics.items()
+            },
         )
 
     def messages(self, topics: Collection[str] | None = None) -> Iterator[RawMessage]:
-        """Messages on ``topics`` (all if None), in receive-time order.
+        """Messages on ``topics`` (all if None), in receive-time order (see the class notes).
 
         Raises
         ------
@@ -338,25 +528,18 @@ class BagReader:
             known = ", ".join(sorted(self.info.topics)) or "none"
             msg = f"bag {self.path}: no topic {', '.join(sorted(missing))} (topics: {known})"
             raise BagError(msg)
-        if self._scan_file is not None:
-            scan = self._scan(self._scan_file)
-            for channel_id, log_time, view in scan.messages():
-                topic = scan.channels[channel_id][0]
-                if topic in wanted:
-                    yield RawMessage(topic, log_time, bytes(view))
-            return
-        if self._reader is None:  # pragma: no cover - _open sets one of the two
-            msg = f"bag {self.path}: reader is closed"
-            raise BagError(msg)
-        connections = [c for c in self._reader.connections if c.topic in wanted]
-        if not connections:
-            return
-        try:
-            for connection, timestamp, data in self._reader.messages(connections):
-                yield RawMessage(connection.topic, timestamp, data)
-        except ReaderError as exc:
-            msg = f"bag {self.path}: cannot read messages: {exc}"
-            raise BagError(msg) from exc
+        if self._salvage is not None:
+            yield from (m for m in self._salvage.messages() if m.topic in wanted)
+        for reader in self._readers:
+            connections = [c for c in reader.connections if c.topic in wanted]
+            if not connections:
+                continue  # rosbags would read every connection
+            try:
+                for connection, timestamp, data in reader.messages(connections):
+                    yield RawMessage(connection.topic, timestamp, data)
+            except (ReaderError, zstd.ZstdError) as exc:
+                msg = f"bag {self.path}: cannot read messages: {exc}"
+                raise BagError(msg) from exc
 
     def close(self) -> None:
         """Release the files."""

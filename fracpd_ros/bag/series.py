@@ -21,19 +21,18 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Final, TypeVar, cast
 
 import numpy as np
-import numpy.typing as npt
 
+from fracpd_ros.aliases import FloatArray, IntArray
 from fracpd_ros.bag.errors import BagError
 from fracpd_ros.bag.reader import BagInfo, BagReader
 from fracpd_ros.bag.writer import jazzy_typestore
+from fracpd_ros.loop.controller_state import LABEL_SEPARATOR, Dimension, column_name, parse_layout
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Collection, Sequence
     from pathlib import Path
 
 _T = TypeVar("_T")
-FloatArray = npt.NDArray[np.float64]
-IntArray = npt.NDArray[np.int64]
 Decoded = tuple[IntArray | None, dict[str, FloatArray]]
 """Header stamps (or None) and float columns of one topic's messages."""
 
@@ -111,13 +110,15 @@ def _deserialize(blobs: Sequence[bytes], msgtype: str) -> list[Any]:
 
 def _array_labels(message: Any) -> list[str]:  # noqa: ANN401 - rosbags message objects are dynamic
     """Column names from the layout: ``row.column`` for a labelled 2-D layout, else positions."""
-    dims, size = message.layout.dim, len(message.data)
-    names = [str(d.label).split(",") for d in dims]
-    if all(len(n) == d.size for n, d in zip(names, dims, strict=True)):
-        if len(dims) == 2 and dims[0].size * dims[1].size == size:  # noqa: PLR2004 - rows x columns
-            return [f"{row}.{column}" for row in names[0] for column in names[1]]
-        if len(dims) == 1 and dims[0].size == size:
-            return names[0]
+    dims = [Dimension(str(d.label), int(d.size), int(d.stride)) for d in message.layout.dim]
+    size = len(message.data)
+    if (parsed := parse_layout(dims)) is not None and len(parsed[0]) * len(parsed[1]) == size:
+        rows, fields = parsed
+        return [column_name(row, field) for row in rows for field in fields]
+    if len(dims) == 1 and dims[0].size == size:
+        names = dims[0].label.split(LABEL_SEPARATOR)
+        if len(names) == size:
+            return names
     return [str(k) for k in range(size)]
 
 

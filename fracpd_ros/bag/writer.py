@@ -12,43 +12,40 @@ What differs from plain ``rosbags.rosbag2.Writer``, to match rosbag2 Jazzy:
 - ``ros_distro`` is ``jazzy`` (the distribution whose definitions the bag holds),
   in metadata.yaml, the MCAP ``rosbag2`` metadata record and the sqlite3 schema table.
 - Data reach the file at least every ``flush_interval_s`` (see :class:`BagWriter`).
+
+These are overrides of ``rosbags`` internals; they live in
+:mod:`fracpd_ros.bag._rosbags_compat`, with the rosbags version they were written for.
 """
 
 from __future__ import annotations
 
 import contextlib
 import math
-import re
 import sqlite3
 import time
 from enum import StrEnum
 from functools import cache
-from io import BytesIO
 from pathlib import Path
-from typing import TYPE_CHECKING, Final, Protocol, Self, cast
+from typing import TYPE_CHECKING, Final, Self
 
-from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
-from rosbags.rosbag2.storage_mcap import Channel, McapWriter, write_channel, write_string
-from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
+from rosbags.rosbag2 import StoragePlugin, WriterError
 from rosbags.typesys import Stores, get_typestore
 
+from fracpd_ros.bag._rosbags_compat import JazzyWriter
 from fracpd_ros.bag.errors import BagError
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Sequence
     from types import TracebackType
 
-    from rosbags.interfaces import Connection, ConnectionExtRosbag2, Qos
-    from rosbags.rosbag2.enums import CompressionMode
+    from rosbags.interfaces import Connection, Qos
     from rosbags.typesys.store import Typestore
 
 FLUSH_INTERVAL_S: Final = 1.0
 """Default longest time, in s, between a message being written and it reaching the file."""
 METADATA_VERSION: Final = 9
-ROS_DISTRO: Final = "jazzy"
 
 _STORAGE_ERRORS = (OSError, sqlite3.Error, WriterError)
-_DISTRO_LINE = re.compile(r"^(\s*ros_distro: )rosbags$", re.MULTILINE)
 
 
 class StorageFormat(StrEnum):
@@ -57,20 +54,16 @@ class StorageFormat(StrEnum):
     MCAP = "mcap"
     SQLITE3 = "sqlite3"
 
+    @property
+    def suffix(self) -> str:
+        """Name suffix of the plugin's storage files: ``.mcap`` or ``.db3``."""
+        return ".db3" if self is StorageFormat.SQLITE3 else ".mcap"
+
 
 @cache
 def jazzy_typestore() -> Typestore:
     """``rosbags``' typestore of the ROS 2 Jazzy standard messages (built once)."""
     return get_typestore(Stores.ROS2_JAZZY)
-
-
-def _jazzy_distro(metadata_yaml: str) -> str:
-    """``metadata_yaml`` with the ``ros_distro`` value ``rosbags`` writes replaced by Jazzy's."""
-    text, count = _DISTRO_LINE.subn(rf"\g<1>{ROS_DISTRO}", metadata_yaml)
-    if count != 1:
-        msg = "rosbags wrote no 'ros_distro: rosbags' line; the pinned rosbags version changed"
-        raise BagError(msg)
-    return text
 
 
 def check_topic_type(topic: str, msgtype: str, type_hash: str | None = None) -> None:
@@ -100,66 +93,6 @@ def check_topic_type(topic: str, msgtype: str, type_hash: str | None = None) -> 
             f"{expected} in ROS 2 Jazzy; the bag would carry the wrong definition"
         )
         raise BagError(msg)
-
-
-class _McapStorage(McapWriter):
-    """``rosbags``' MCAP storage with a flush and rosbag2's ``topic_type_hash`` channel key."""
-
-    def add_connection(self, connection: Connection, offered_qos_profiles: str) -> None:
-        metadata = BytesIO()
-        for key, value in (
-            ("offered_qos_profiles", offered_qos_profiles),
-            ("topic_type_hash", connection.digest),
-        ):
-            write_string(metadata, key)
-            write_string(metadata, value)
-        ext = cast("ConnectionExtRosbag2", connection.ext)
-        channel = Channel(
-            connection.id,
-            connection.msgtype,
-            connection.topic,
-            ext.serialization_format,
-            metadata.getvalue(),
-        )
-        self.channels.append(channel)
-        self.channel_stats[connection.id] = 0
-        write_channel(self.chunk.bio, channel, self.schemas)
-
-    def flush(self) -> None:
-        """Write the pending chunk (if it holds messages) and hand the file buffer to the OS."""
-        if self.chunk.msgs:
-            self.close_chunk()
-        self.bio.flush()
-
-    def close(self, version: int, metadata: str) -> None:
-        super().close(version, _jazzy_distro(metadata))
-
-
-class _Sqlite3Storage(Sqlite3Writer):
-    """``rosbags``' sqlite3 storage with a flush (a commit) and Jazzy's ``ros_distro``."""
-
-    def __init__(self, path: Path, compression: CompressionMode) -> None:
-        super().__init__(path, compression)
-        self.cursor.execute("UPDATE schema SET ros_distro = ?", (ROS_DISTRO,))
-        self.conn.commit()
-
-    def flush(self) -> None:
-        """Commit the messages written since the last flush."""
-        self.conn.commit()
-
-    def close(self, version: int, metadata: str) -> None:
-        super().close(version, _jazzy_distro(metadata))
-
-
-class _Writer(Writer):
-    STORAGE_PLUGINS = {  # noqa: RUF012 - overrides rosbags' class attribute of the same shape
-        StoragePlugin.SQLITE3: _Sqlite3Storage,
-        StoragePlugin.MCAP: _McapStorage,
-    }
-
-
-class _Flushable(Protocol):
-    def flush(self) -> None: ...
 
 
 _PLUGINS: Final = {
@@ -221,7 +154,7 @@ class BagWriter:
         self.storage = StorageFormat(storage)
         self.flush_interval_s = float(flush_interval_s)
         self._clock = clock
-        self._writer = _Writer(
+        self._writer = JazzyWriter(
             self.path, version=METADATA_VERSION, storage_plugin=_PLUGINS[storage]
         )
         try:
@@ -230,7 +163,6 @@ class BagWriter:
             self._remove_empty_directory()
             msg = f"bag {self.path}: cannot create the bag: {_reason(exc)}"
             raise BagError(msg) from exc
-        self._storage = cast("_Flushable", self._writer.storage)
         self._connections: dict[str, Connection] = {}
         self._flushed_count = 0
         self._last_flush = clock()
@@ -244,13 +176,12 @@ class BagWriter:
     @property
     def storage_file(self) -> Path:
         """The storage file inside the bag directory (``<name>.mcap`` or ``<name>.db3``)."""
-        suffix = ".mcap" if self.storage is StorageFormat.MCAP else ".db3"
-        return self.path / f"{self.path.name}{suffix}"
+        return self.path / f"{self.path.name}{self.storage.suffix}"
 
     @property
     def message_count(self) -> int:
         """Messages accepted so far."""
-        return sum(self._writer.counts.values())
+        return sum(self._writer.message_count(c) for c in self._connections.values())
 
     @property
     def flushed_count(self) -> int:
@@ -259,7 +190,7 @@ class BagWriter:
 
     def topic_counts(self) -> dict[str, int]:
         """Messages accepted so far on each topic."""
-        return {topic: self._writer.counts[c.id] for topic, c in self._connections.items()}
+        return {topic: self._writer.message_count(c) for topic, c in self._connections.items()}
 
     @property
     def topics(self) -> tuple[str, ...]:
@@ -356,7 +287,7 @@ class BagWriter:
         """Hand every accepted message to the operating system now."""
         self._check_usable()
         try:
-            self._storage.flush()
+            self._writer.flush()
         except _STORAGE_ERRORS as exc:
             action = "flushing"
             raise self._fail(action, exc) from exc
@@ -384,10 +315,6 @@ class BagWriter:
             raise self._failure
         try:
             self._writer.close()
-            metadata = self.path / "metadata.yaml"
-            staged = metadata.with_suffix(".yaml.tmp")
-            staged.write_text(_jazzy_distro(metadata.read_text("utf-8")), "utf-8")
-            staged.replace(metadata)
         except _STORAGE_ERRORS as exc:
             action = "closing"
             error = self._fail(action, exc)

@@ -5,18 +5,18 @@ tools all run the same code.
 """
 
 from fracpd_ros.core.controller import (
-    PAPER_MEMORY,
-    PAPER_SAMPLE_TIME_S,
     ControllerConfig,
     ControlOutput,
     DerivativeSource,
     FractionalController,
 )
 from fracpd_ros.core.errors import CoreError
-from fracpd_ros.core.gains import Gains, Law, Term, Tuning, natural_frequency
+from fracpd_ros.core.gains import Gains, Term, Tuning, natural_frequency
 from fracpd_ros.core.grunwald import GLFilter, gl_dc_gain, gl_derivative, gl_weights
 from fracpd_ros.core.laplace import FractionalLoop, LoopBatch, TermBatch, talbot
+from fracpd_ros.core.laws import DIMENSIONLESS, GAIN_SYMBOLS, GAINS, LAW_INFO, Law, LawInfo
 from fracpd_ros.core.metrics import (
+    TRACKING_COLUMNS,
     StepMetrics,
     StepMetricsBatch,
     TrackingMetrics,
@@ -25,10 +25,21 @@ from fracpd_ros.core.metrics import (
     tracking_metrics,
     tracking_metrics_from_series,
 )
-from fracpd_ros.core.plant import (
+from fracpd_ros.core.paper_setup import (
     PAPER_FRICTION_KF,
     PAPER_INERTIA_KGM2,
+    PAPER_KP,
+    PAPER_MEMORY,
+    PAPER_OMEGA_N_RAD_S,
+    PAPER_SAMPLE_TIME_S,
+    PAPER_SETTLE_S,
     PAPER_TORQUE_LIMIT_NM,
+    PAPER_TRAJECTORY,
+    TABLE3_GAINS,
+    TRAJECTORY_TUNINGS,
+    TUNING_INERTIA_KGM2,
+)
+from fracpd_ros.core.plant import (
     RotorParameters,
     RotorPlant,
     RotorState,
@@ -51,11 +62,23 @@ from fracpd_ros.core.simulation import (
 )
 
 __all__ = [
+    "DIMENSIONLESS",
+    "GAINS",
+    "GAIN_SYMBOLS",
+    "LAW_INFO",
     "PAPER_FRICTION_KF",
     "PAPER_INERTIA_KGM2",
+    "PAPER_KP",
     "PAPER_MEMORY",
+    "PAPER_OMEGA_N_RAD_S",
     "PAPER_SAMPLE_TIME_S",
+    "PAPER_SETTLE_S",
     "PAPER_TORQUE_LIMIT_NM",
+    "PAPER_TRAJECTORY",
+    "TABLE3_GAINS",
+    "TRACKING_COLUMNS",
+    "TRAJECTORY_TUNINGS",
+    "TUNING_INERTIA_KGM2",
     "ControlOutput",
     "ControllerConfig",
     "CoreError",
@@ -65,6 +88,7 @@ __all__ = [
     "GLFilter",
     "Gains",
     "Law",
+    "LawInfo",
     "LoopBatch",
     "Onset",
     "RotorParameters",

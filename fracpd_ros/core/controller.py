@@ -5,15 +5,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 from enum import StrEnum
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
-from fracpd_ros.core import _checks
+from fracpd_ros.core import checks
 from fracpd_ros.core.errors import CoreError
-from fracpd_ros.core.gains import Gains, Law
 from fracpd_ros.core.grunwald import GLFilter
+from fracpd_ros.core.laws import Law
+from fracpd_ros.core.paper_setup import PAPER_MEMORY, PAPER_SAMPLE_TIME_S
 
-PAPER_SAMPLE_TIME_S = 0.006
-PAPER_MEMORY = 6
+if TYPE_CHECKING:
+    from fracpd_ros.core.gains import Gains
 
 
 class DerivativeSource(StrEnum):
@@ -78,9 +79,9 @@ class ControllerConfig:
 
     def __post_init__(self) -> None:
         """Check every field."""
-        _checks.positive("sample_time_s", self.sample_time_s)
-        _checks.count("memory", self.memory)
-        _checks.non_negative("friction_kf", self.friction_kf)
+        checks.positive("sample_time_s", self.sample_time_s)
+        checks.count("memory", self.memory)
+        checks.non_negative("friction_kf", self.friction_kf)
         if not (self.effort_limit > 0.0):
             msg = f"effort_limit={self.effort_limit!r}: must be in (0, inf]"
             raise CoreError(msg)
@@ -185,7 +186,7 @@ class FractionalController:
             the new law applies at once and any fade in progress is dropped.
 
         """
-        _checks.count("transfer_samples", transfer_samples, low=0)
+        checks.count("transfer_samples", transfer_samples, low=0)
         previous = self._copy() if transfer_samples else None
         self._configure(config)
         self._transfer_from = previous

@@ -6,5 +6,12 @@ class CoreError(ValueError):
 
     Subclasses :class:`ValueError` so callers that only know the standard
     library still catch it; the message names the parameter, the value and
-    the allowed range.
+    the allowed range (``name=value: what is allowed``).
     """
+
+    @property
+    def reason(self) -> str:
+        """What is allowed: the message without the ``name=value: `` it starts with."""
+        text = str(self)
+        _, separator, reason = text.partition(": ")
+        return reason if separator else text

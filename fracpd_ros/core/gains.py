@@ -4,19 +4,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import StrEnum
 
-from fracpd_ros.core import _checks
+from fracpd_ros.core import checks
 from fracpd_ros.core.errors import CoreError
-
-
-class Law(StrEnum):
-    """The three control laws of the paper."""
-
-    PD = "pd"
-    PD_MU = "pd_mu"
-    PDD_HALF = "pdd_half"
-
+from fracpd_ros.core.laws import Law
 
 HALF = 0.5
 MU_RANGE = (0.0, 2.0)
@@ -31,8 +22,8 @@ class Term:
 
 
 def natural_frequency(kp: float, inertia_kgm2: float) -> float:
-    """Undamped closed-loop natural frequency ω_n = (K_p/J)^{1/2} in rad/s (Eq. 11)."""
-    return math.sqrt(_checks.positive("kp", kp) / _checks.positive("inertia_kgm2", inertia_kgm2))
+    """Undamped closed-loop natural frequency ω_n = (K_p/J)^{1/2} in rad/s (Section 4)."""
+    return math.sqrt(checks.positive("kp", kp) / checks.positive("inertia_kgm2", inertia_kgm2))
 
 
 def _law(value: Law | str) -> Law:
@@ -43,13 +34,13 @@ def _law(value: Law | str) -> Law:
         raise CoreError(msg) from exc
 
 
-def _check_unused(params: Gains | Tuning, unused: dict[Law, tuple[str, ...]]) -> None:
-    """Reject a parameter that the chosen law does not have."""
-    for name in unused[params.law]:
-        if getattr(params, name) != 0.0:
+def _check_unused(params: Gains | Tuning, names: tuple[str, ...], own: tuple[str, ...]) -> None:
+    """Reject a parameter among ``names`` that the chosen law does not have (``own``)."""
+    for name in names:
+        if name not in own and getattr(params, name) != 0.0:
             msg = f"{name}={getattr(params, name)!r}: must be 0 for law {params.law.value}"
             raise CoreError(msg)
-    if params.law is not Law.PD_MU and params.mu != 1.0:
+    if "mu" not in own and params.mu != 1.0:
         msg = f"mu={params.mu!r}: only law pd_mu has a free order; use 1"
         raise CoreError(msg)
 
@@ -86,13 +77,11 @@ class Gains:
     def __post_init__(self) -> None:
         """Check each gain and that only the law's own gains are set."""
         object.__setattr__(self, "law", _law(self.law))
-        _checks.positive("kp", self.kp)
+        checks.positive("kp", self.kp)
         for name in ("kd", "khd", "kfd"):
-            _checks.non_negative(name, getattr(self, name))
-        _checks.in_range("mu", self.mu, *MU_RANGE)
-        _check_unused(
-            self, {Law.PD: ("khd", "kfd"), Law.PD_MU: ("kd", "khd"), Law.PDD_HALF: ("kfd",)}
-        )
+            checks.non_negative(name, getattr(self, name))
+        checks.in_range("mu", self.mu, *MU_RANGE)
+        _check_unused(self, ("kd", "khd", "kfd"), self.law.info.gains)
 
     @classmethod
     def pd(cls, kp: float, kd: float) -> Gains:
@@ -109,6 +98,10 @@ class Gains:
         """PDD^{1/2}: M = K_p e + K_d ė + K_hd D^{1/2} e (Eq. 7)."""
         return cls(Law.PDD_HALF, kp, kd=kd, khd=khd)
 
+    def own(self) -> dict[str, float]:
+        """K_p and the law's own gains by name (``kp`` and :attr:`LawInfo.gains`)."""
+        return {name: float(getattr(self, name)) for name in ("kp", *self.law.info.gains)}
+
     def derivative_terms(self) -> tuple[Term, ...]:
         """The terms beyond K_p e, as (gain, order) pairs (Eqs. 9–10)."""
         if self.law is Law.PD:
@@ -119,7 +112,7 @@ class Gains:
 
     def tuning(self, inertia_kgm2: float) -> Tuning:
         """Dimensionless form for a rotor of inertia J in kg·m² (Eqs. 11–13)."""
-        inertia = _checks.positive("inertia_kgm2", inertia_kgm2)
+        inertia = checks.positive("inertia_kgm2", inertia_kgm2)
         root = math.sqrt(self.kp * inertia)
         if self.law is Law.PD:
             return Tuning.pd(zeta=self.kd / (2.0 * root))
@@ -159,11 +152,9 @@ class Tuning:
         """Check each parameter and that only the law's own are set."""
         object.__setattr__(self, "law", _law(self.law))
         for name in ("zeta", "psi", "phi"):
-            _checks.non_negative(name, getattr(self, name))
-        _checks.in_range("mu", self.mu, *MU_RANGE)
-        _check_unused(
-            self, {Law.PD: ("psi", "phi"), Law.PD_MU: ("zeta", "psi"), Law.PDD_HALF: ("phi",)}
-        )
+            checks.non_negative(name, getattr(self, name))
+        checks.in_range("mu", self.mu, *MU_RANGE)
+        _check_unused(self, ("zeta", "psi", "phi"), self.law.info.dimensionless)
 
     @classmethod
     def pd(cls, zeta: float) -> Tuning:
@@ -190,8 +181,8 @@ class Tuning:
 
     def gains(self, kp: float, inertia_kgm2: float) -> Gains:
         """Dimensional gains for K_p in N·m/rad and J in kg·m² (Eqs. 11–13 inverted)."""
-        kp = _checks.positive("kp", kp)
-        inertia = _checks.positive("inertia_kgm2", inertia_kgm2)
+        kp = checks.positive("kp", kp)
+        inertia = checks.positive("inertia_kgm2", inertia_kgm2)
         root = math.sqrt(kp * inertia)
         if self.law is Law.PD:
             return Gains.pd(kp, kd=2.0 * self.zeta * root)

@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import operator
 from collections import deque
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
-from fracpd_ros.core import _checks
+from fracpd_ros.core import checks
 from fracpd_ros.core.errors import CoreError
 
-FloatArray = npt.NDArray[np.float64]
+if TYPE_CHECKING:
+    from fracpd_ros.aliases import FloatArray
 
 MAX_ORDER = 2.0
 
@@ -34,8 +36,8 @@ def gl_weights(order: float, memory: int) -> FloatArray:
         Shape ``(memory,)``; multiply by ``sample_time_s ** -order`` for Eq. 2.
 
     """
-    alpha = _checks.in_range("order", order, 0.0, MAX_ORDER)
-    n = _checks.count("memory", memory)
+    alpha = checks.in_range("order", order, 0.0, MAX_ORDER)
+    n = checks.count("memory", memory)
     j = np.arange(1, n, dtype=np.float64)
     return np.concatenate((np.ones(1), np.cumprod(1.0 - (alpha + 1.0) / j)))
 
@@ -46,7 +48,7 @@ def gl_dc_gain(order: float, memory: int, sample_time_s: float) -> float:
     The short-memory filter does not reject a constant: a constant error e gives
     ``gl_dc_gain · e`` instead of the exact D^α e = 0 of a long-past step.
     """
-    ts = _checks.positive("sample_time_s", sample_time_s)
+    ts = checks.positive("sample_time_s", sample_time_s)
     return float(np.sum(gl_weights(order, memory)) / ts**order)
 
 
@@ -81,7 +83,7 @@ def gl_derivative(
     if not np.all(np.isfinite(x)):
         msg = "samples: must all be finite"
         raise CoreError(msg)
-    ts = _checks.positive("sample_time_s", sample_time_s)
+    ts = checks.positive("sample_time_s", sample_time_s)
     w = gl_weights(order, memory)
     return np.asarray(np.convolve(x, w)[: x.size] / ts**order, dtype=np.float64)
 
@@ -162,9 +164,9 @@ class GLFilter:
     __slots__ = ("_memory", "_order", "_sample_time_s", "_weights", "_window")
 
     def __init__(self, order: float, memory: int, sample_time_s: float) -> None:
-        self._sample_time_s = _checks.positive("sample_time_s", sample_time_s)
-        self._order = _checks.in_range("order", order, 0.0, MAX_ORDER)
-        self._memory = _checks.count("memory", memory)
+        self._sample_time_s = checks.positive("sample_time_s", sample_time_s)
+        self._order = checks.in_range("order", order, 0.0, MAX_ORDER)
+        self._memory = checks.count("memory", memory)
         # Newest sample first, so the window lines up with w_0, w_1, ...
         self._weights = gl_weights(order, memory) / self._sample_time_s**self._order
         window = _DequeWindow if memory <= _PYTHON_SUM_MAX_MEMORY else _ArrayWindow

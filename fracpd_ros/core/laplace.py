@@ -32,17 +32,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from fracpd_ros.core import _checks
+from fracpd_ros.core import checks
 from fracpd_ros.core.errors import CoreError
 from fracpd_ros.core.gains import Term
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Sequence
 
-FloatArray = npt.NDArray[np.float64]
-ComplexArray = npt.NDArray[np.complex128]
-BoolArray = npt.NDArray[np.bool_]
-IntArray = npt.NDArray[np.intp]
+    from fracpd_ros.aliases import BoolArray, ComplexArray, FloatArray, IntArray
+
 
 TALBOT_NODES = 24
 """Contour points; double precision supports about 0.6·24 ≈ 14 digits."""
@@ -99,7 +97,7 @@ class TermBatch:
 
     def __post_init__(self) -> None:
         """Check the shapes and that every order and gain is finite; freeze the gains."""
-        orders = tuple(_checks.finite("order", a) for a in self.orders)
+        orders = tuple(checks.finite("order", a) for a in self.orders)
         gains = np.array(self.gains, dtype=np.float64)
         if gains.ndim != 2 or gains.shape[1] != len(orders):  # noqa: PLR2004
             msg = f"gains: shape {gains.shape} must be (B, {len(orders)}) for orders {orders}"
@@ -147,11 +145,6 @@ class TermBatch:
     def rows(self, index: npt.ArrayLike) -> TermBatch:
         """The members selected by ``index`` (boolean mask or integers)."""
         return TermBatch(self.orders, self.gains[np.asarray(index)].reshape(-1, len(self.orders)))
-
-
-def _evaluate(terms: Sequence[Term], s: ComplexArray) -> ComplexArray:
-    value: ComplexArray = TermBatch.from_terms(terms).at(s[np.newaxis])[0]
-    return value
 
 
 def _check_orders(name: str, terms: TermBatch, low: float, high: float, *, high_open: bool) -> None:
@@ -322,7 +315,7 @@ def _log_stencils(time: FloatArray, log_step: float) -> tuple[FloatArray, IntArr
     first = float(u.min()) - log_step
     x = (u - first) / log_step
     count = int(np.ceil(float(x.max()))) + 3
-    base = np.clip(np.floor(x).astype(np.intp), 1, count - 3)
+    base = np.clip(np.floor(x).astype(np.int64), 1, count - 3)
     f = (x - base)[:, None]
     weights = np.hstack(
         (
@@ -396,14 +389,6 @@ class FractionalLoop:
         self.characteristic = (Term(1.0, 2.0), Term(1.0, 0.0), *self.controller_terms)
         self._characteristic = TermBatch.from_terms(self.characteristic)
         self.poles = _principal_zeros(self._characteristic)
-
-    def controller(self, s: ComplexArray) -> ComplexArray:
-        """G_c,ad(s) = 1 + Σ c_i s^{a_i}."""
-        return 1.0 + _evaluate(self.controller_terms, s)
-
-    def characteristic_value(self, s: ComplexArray) -> ComplexArray:
-        """D(s)."""
-        return _evaluate(self.characteristic, s)
 
     @property
     def stable(self) -> bool:
@@ -503,7 +488,7 @@ class LoopBatch:
 
         """
         batches = [_numerator(n, self.size) for n in numerators]
-        step = None if log_step is None else _checks.positive("log_step", log_step)
+        step = None if log_step is None else checks.positive("log_step", log_step)
         t, positive = _times(time)
         if t.ndim != 1:
             msg = f"time: must be one-dimensional, got shape {t.shape}"

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from types import MappingProxyType
+from typing import TYPE_CHECKING, Final
 
 import numpy as np
 import numpy.typing as npt
 
-from fracpd_ros.core import _checks
+from fracpd_ros.core import checks
 from fracpd_ros.core.errors import CoreError
 from fracpd_ros.core.laplace import FractionalLoop, LoopBatch, TermBatch
 from fracpd_ros.core.simulation import SimulationResult, step_response, step_responses
@@ -16,10 +17,9 @@ from fracpd_ros.core.simulation import SimulationResult, step_response, step_res
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
+    from fracpd_ros.aliases import BoolArray, FloatArray
     from fracpd_ros.core.gains import Tuning
 
-FloatArray = npt.NDArray[np.float64]
-BoolArray = npt.NDArray[np.bool_]
 
 SETTLING_BAND = 0.02
 RISE_LOW, RISE_HIGH = 0.1, 0.9
@@ -205,7 +205,7 @@ def step_metrics(tuning: Tuning, horizon_ad: float = STEP_HORIZON_AD) -> StepMet
         Dimensionless simulated time, > 0.
 
     """
-    horizon = _checks.positive("horizon_ad", horizon_ad)
+    horizon = checks.positive("horizon_ad", horizon_ad)
     stable = FractionalLoop(tuning.derivative_terms()).stable
     nan = float("nan")
     if not stable:
@@ -237,7 +237,7 @@ def step_metrics_batch(
         Dimensionless simulated time, > 0.
 
     """
-    horizon = _checks.positive("horizon_ad", horizon_ad)
+    horizon = checks.positive("horizon_ad", horizon_ad)
     if len(tunings) == 0:
         msg = "tunings: must hold at least one Tuning"
         raise CoreError(msg)
@@ -266,6 +266,18 @@ def step_metrics_batch(
     return StepMetricsBatch(**columns, stable=stable, settled=settled)
 
 
+TRACKING_COLUMNS: Final = MappingProxyType(
+    {
+        "e_max": "e_max [rad]",
+        "e_mean": "e_mean [rad]",
+        "m_max": "M*_max [Nm]",
+        "e_s": "E_s [N2m2s]",
+    }
+)
+"""Table 4's columns: the key of each :class:`TrackingMetrics` value and its label, with
+Table 4's units (E_s: the sum of squared samples, printed "N²m²s")."""
+
+
 @dataclass(frozen=True, slots=True)
 class TrackingMetrics:
     """Table 4 indexes of a trajectory run.
@@ -291,8 +303,8 @@ class TrackingMetrics:
     e_s: float
 
     def as_dict(self) -> dict[str, float]:
-        """The four values under the JSON keys ``e_max``, ``e_mean``, ``m_max``, ``e_s``."""
-        return {"e_max": self.e_max, "e_mean": self.e_mean, "m_max": self.m_max, "e_s": self.e_s}
+        """The four values under the JSON keys of :data:`TRACKING_COLUMNS`, in its order."""
+        return {key: float(getattr(self, key)) for key in TRACKING_COLUMNS}
 
 
 def tracking_metrics(result: SimulationResult) -> TrackingMetrics:

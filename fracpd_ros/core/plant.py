@@ -6,11 +6,9 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from fracpd_ros.core import _checks
+from fracpd_ros.core import checks
+from fracpd_ros.core.paper_setup import PAPER_FRICTION_KF, PAPER_INERTIA_KGM2
 
-PAPER_INERTIA_KGM2 = 1.04e-3
-PAPER_FRICTION_KF = 1.45e-3
-PAPER_TORQUE_LIMIT_NM = 3.4
 _SERIES_BELOW = 1e-8
 """Below this K_f h / J the ZOH coefficients use their series form."""
 
@@ -40,8 +38,8 @@ class RotorParameters:
 
     def __post_init__(self) -> None:
         """Check every field."""
-        _checks.positive("inertia_kgm2", self.inertia_kgm2)
-        _checks.non_negative("viscous_friction", self.viscous_friction)
+        checks.positive("inertia_kgm2", self.inertia_kgm2)
+        checks.non_negative("viscous_friction", self.viscous_friction)
 
 
 class ZOHCoefficients(NamedTuple):
@@ -60,7 +58,7 @@ def zoh_coefficients(parameters: RotorParameters, step_s: float) -> ZOHCoefficie
     θ⁺ = θ + (1−e^{−ah})/a · ω + (h − (1−e^{−ah})/a)/K_f · M;
     for K_f = 0 the limits h, 1, h²/(2J), h/J.
     """
-    h = _checks.positive("step_s", step_s)
+    h = checks.positive("step_s", step_s)
     inertia = parameters.inertia_kgm2
     a = parameters.viscous_friction / inertia
     ah = a * h
@@ -87,7 +85,7 @@ class RotorPlant:
 
     """
 
-    __slots__ = ("_coefficients", "_parameters", "_position", "_step_s", "_velocity")
+    __slots__ = ("_coefficients", "_position", "_velocity")
 
     def __init__(
         self,
@@ -95,21 +93,9 @@ class RotorPlant:
         step_s: float,
         state: RotorState = RotorState(0.0, 0.0),  # noqa: B008 - immutable NamedTuple
     ) -> None:
-        self._parameters = parameters
-        self._step_s = _checks.positive("step_s", step_s)
         self._coefficients = zoh_coefficients(parameters, step_s)
-        self._position = _checks.finite("position", state.position)
-        self._velocity = _checks.finite("velocity", state.velocity)
-
-    @property
-    def parameters(self) -> RotorParameters:
-        """J and K_f."""
-        return self._parameters
-
-    @property
-    def step_s(self) -> float:
-        """Length of one step in s."""
-        return self._step_s
+        self._position = checks.finite("position", state.position)
+        self._velocity = checks.finite("velocity", state.velocity)
 
     @property
     def state(self) -> RotorState:
@@ -118,7 +104,7 @@ class RotorPlant:
 
     def step(self, torque_nm: float) -> RotorState:
         """Hold ``torque_nm`` for one step and return the new state."""
-        torque = _checks.finite("torque_nm", torque_nm)
+        torque = checks.finite("torque_nm", torque_nm)
         c = self._coefficients
         velocity = self._velocity
         self._position += c.a01 * velocity + c.b0 * torque

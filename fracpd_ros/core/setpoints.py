@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple, Protocol
+from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numpy as np
 import numpy.typing as npt
 
-from fracpd_ros.core import _checks
+from fracpd_ros.core import checks
 
-FloatArray = npt.NDArray[np.float64]
+if TYPE_CHECKING:
+    from fracpd_ros.aliases import FloatArray
 
 ALPHA_RANGE = (0.0, 0.5)
 
@@ -101,11 +102,11 @@ class TrapezoidalProfile:
 
     def __post_init__(self) -> None:
         """Check every field."""
-        _checks.in_range("alpha", self.alpha, *ALPHA_RANGE, low_open=True, high_open=True)
-        _checks.positive("duration_s", self.duration_s)
-        _checks.finite("displacement_rad", self.displacement_rad)
-        _checks.finite("start_time_s", self.start_time_s)
-        _checks.finite("start_position_rad", self.start_position_rad)
+        checks.in_range("alpha", self.alpha, *ALPHA_RANGE, low_open=True, high_open=True)
+        checks.positive("duration_s", self.duration_s)
+        checks.finite("displacement_rad", self.displacement_rad)
+        checks.finite("start_time_s", self.start_time_s)
+        checks.finite("start_position_rad", self.start_position_rad)
 
     @property
     def peak_acceleration(self) -> float:
@@ -146,9 +147,9 @@ class StepSetPoint:
 
     def __post_init__(self) -> None:
         """Check every field."""
-        _checks.finite("amplitude_rad", self.amplitude_rad)
-        _checks.finite("time_s", self.time_s)
-        _checks.finite("start_position_rad", self.start_position_rad)
+        checks.finite("amplitude_rad", self.amplitude_rad)
+        checks.finite("time_s", self.time_s)
+        checks.finite("start_position_rad", self.start_position_rad)
 
     @property
     def duration_s(self) -> float:

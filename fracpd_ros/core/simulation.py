@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
-from fracpd_ros.core import _checks
+from fracpd_ros.core import checks
 from fracpd_ros.core.controller import ControllerConfig, FractionalController
 from fracpd_ros.core.errors import CoreError
 from fracpd_ros.core.gains import Gains, Term, Tuning, natural_frequency
@@ -16,7 +17,8 @@ from fracpd_ros.core.laplace import FractionalLoop, LoopBatch, TermBatch
 from fracpd_ros.core.plant import RotorParameters, RotorPlant, RotorState
 from fracpd_ros.core.setpoints import Onset, SetPoint
 
-FloatArray = npt.NDArray[np.float64]
+if TYPE_CHECKING:
+    from fracpd_ros.aliases import FloatArray
 
 
 @dataclass(frozen=True)
@@ -231,7 +233,7 @@ def simulate_discrete(
     """
     rotor = rotor or RotorParameters()
     ts = config.sample_time_s
-    steps = round(_checks.positive("duration_s", duration_s) / ts)
+    steps = round(checks.positive("duration_s", duration_s) / ts)
     if delay_samples < 0:
         msg = f"delay_samples={delay_samples!r}: must be an integer >= 0"
         raise CoreError(msg)

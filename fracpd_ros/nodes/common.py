@@ -34,8 +34,9 @@ if TYPE_CHECKING:
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
-    from fracpd_ros.core.joint_control import HealthReport
-    from fracpd_ros.core.parameters import ParameterSpec, ParameterValue
+    from fracpd_ros.aliases import ParameterValue
+    from fracpd_ros.loop.health import HealthReport
+    from fracpd_ros.loop.parameters import ParameterSpec
 
 NS_PER_S: Final = 1_000_000_000
 
@@ -58,7 +59,7 @@ PUBLISHER_HISTORY_DEPTH: Final = 1000
 PUBLISHER_QOS: Final = _keep_last(PUBLISHER_HISTORY_DEPTH, ReliabilityPolicy.RELIABLE)
 """Publishers of states, diagnostics, /clock and trajectories: reliable, keep-last 1000.
 
-A reliable reader (recorder, monitor) that stalls gets every sample re-sent
+A reliable reader (a recorder) that stalls gets every sample re-sent
 from this history once it runs again, as long as it is fewer than 1000 behind
 (6 s of controller states at Ts = 6 ms, under 1 s of wall time in lockstep;
 1 s of 1 kHz joint states); with keep-last 1, a recorder stopped for a moment
@@ -229,8 +230,8 @@ def spin(node: Node, stop: StopRequest, *, drain: Callable[[], int] | None = Non
     the Python signal handler runs even when nothing else is due (Python runs
     handlers only between bytecodes, not inside ``rcl_wait``); a signal is seen
     once the running callback returns. With ``drain`` (a count of the messages
-    handled so far), a stop first takes what the subscriptions still hold (see
-    :func:`_drain`). The caller destroys the node.
+    handled so far), a stop (signal or job done) first takes what the
+    subscriptions still hold (see :func:`_drain`). The caller destroys the node.
     """
     executor = SingleThreadedExecutor()
     executor.add_node(node)
@@ -250,7 +251,7 @@ def spin(node: Node, stop: StopRequest, *, drain: Callable[[], int] | None = Non
                     raise
                 # rclpy's logger takes one message string (no %-args, no traceback).
                 log.error(f"dropped a message rclpy could not convert: {exc}")  # noqa: G004, TRY400
-        if drain is not None and stop.requested:
+        if drain is not None and executor.context.ok():
             _drain(executor, drain)
     except ExternalShutdownException:
         pass  # the context was shut down by someone else: the same clean stop

@@ -9,7 +9,7 @@ Topics (see the README, "Running the loop in ROS 2"):
   ``command_type: joint_state``, on ``/joint_commands`` (sensor_msgs/JointState,
   name + effort, stamped with the state it answers); ``~/controller_state``
   (std_msgs/Float64MultiArray, one row per joint, layout labels name joints and
-  fields, see :data:`STATE_FIELDS`); ``/diagnostics`` once a second.
+  fields, see :mod:`fracpd_ros.loop.controller_state`); ``/diagnostics`` once a second.
   Publishers: reliable; the command keep-last 1 (common.COMMAND_QOS), the others
   keep-last 1000 (common.PUBLISHER_QOS).
 
@@ -25,7 +25,6 @@ untouched), an older one is ignored.
 
 from __future__ import annotations
 
-import math
 import sys
 from typing import TYPE_CHECKING, Final
 
@@ -39,23 +38,23 @@ from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
 from fracpd_ros import topics
 from fracpd_ros.core import CoreError
-from fracpd_ros.core.joint_control import (
+from fracpd_ros.loop import controller_state
+from fracpd_ros.loop.health import Health, Severity
+from fracpd_ros.loop.joint_control import (
     NEVER_NS,
     ControllerBank,
     DeadlineMonitor,
-    Health,
     JointStateBuffer,
-    Severity,
     checked_efforts,
 )
-from fracpd_ros.core.parameters import (
+from fracpd_ros.loop.parameters import (
     CONTROLLER_PARAMETERS,
     CommandType,
     ControllerSettings,
     Mode,
     controller_settings,
 )
-from fracpd_ros.core.trajectory import JointTrajectory, TrajectoryFollower, TrajectoryPoint
+from fracpd_ros.loop.trajectory import JointTrajectory, TrajectoryFollower, TrajectoryPoint
 from fracpd_ros.nodes import common
 
 if TYPE_CHECKING:
@@ -64,34 +63,13 @@ if TYPE_CHECKING:
     from rclpy.parameter import Parameter
     from rclpy.publisher import Publisher
 
-    from fracpd_ros.core.joint_control import BankOutput, BoolArray, FloatArray, IntArray
-    from fracpd_ros.core.trajectory import SetPointState
+    from fracpd_ros.aliases import BoolArray, FloatArray, IntArray
+    from fracpd_ros.loop.joint_control import BankOutput
+    from fracpd_ros.loop.trajectory import SetPointState
 
-NODE_NAME: Final = topics.CONTROLLER_NAME
-TRAJECTORY_TOPIC: Final = "~/joint_trajectory"
-STATE_TOPIC: Final = "~/controller_state"
-
-STATE_FIELDS: Final = (
-    "stamp",  # sample time, s (lockstep: the state's stamp; realtime: the tick's ROS time)
-    "sample",  # number of this update since start-up
-    "trajectory_time",  # s since the running trajectory's start; NaN before any
-    "position_ref",  # θ_r, rad
-    "velocity_ref",  # ω_r, rad/s
-    "position",  # θ at the sample time, rad
-    "velocity",  # ω, rad/s
-    "error",  # e = θ_r − θ, rad (NaN while the watchdog holds the joint)
-    "proportional",  # K_p e, N·m
-    "derivative",  # K_d ė, N·m
-    "fractional",  # K_hd D^½ e or K_fd D^μ e, N·m
-    "friction",  # K_f ω, N·m
-    "transfer",  # bumpless-retune offset, N·m
-    "unsaturated",  # sum of the above, N·m
-    "effort",  # M*_r published, N·m
-    "saturated",  # 1 if clamped to effort_limit
-    "live",  # 0 while the watchdog holds the joint at zero effort
-    "missed_deadlines",  # periods skipped since start-up
-)
-"""Columns of each row of ``~/controller_state`` (its dim[1].label lists them)."""
+NODE_NAME: Final = topics.CONTROLLER_NODE
+TRAJECTORY_TOPIC: Final = f"~/{topics.TRAJECTORY_NAME}"
+STATE_TOPIC: Final = f"~/{topics.CONTROLLER_STATE_NAME}"
 
 HEALTH: Final = {
     "rejected_states": Severity.WARN,
@@ -133,14 +111,8 @@ class ControllerNode(Node):
         self._stale_joints: tuple[str, ...] = ()
         self._state_layout = MultiArrayLayout(
             dim=[
-                MultiArrayDimension(
-                    label=",".join(joints),
-                    size=len(joints),
-                    stride=len(joints) * len(STATE_FIELDS),
-                ),
-                MultiArrayDimension(
-                    label=",".join(STATE_FIELDS), size=len(STATE_FIELDS), stride=len(STATE_FIELDS)
-                ),
+                MultiArrayDimension(label=d.label, size=d.size, stride=d.stride)
+                for d in controller_state.layout(joints)
             ]
         )
         self._command_publisher: Publisher
@@ -305,37 +277,15 @@ class ControllerNode(Node):
         self._health.count("saturated_samples", amount=sum(o.saturated for o in output.outputs))
         if not self._state_publisher.get_subscription_count():
             return  # nobody listens: spare the row building (the loop's critical path)
-        nan = math.nan
-        rows: list[float] = []
-        states = self._states
-        for i, out in enumerate(output.outputs):
-            reference = (
-                (nan, nan, nan)
-                if setpoint is None
-                else (
-                    float(setpoint.trajectory_time_s[i]),
-                    float(setpoint.position[i]),
-                    float(setpoint.velocity[i]),
-                )
-            )
-            rows += (
-                float(sample_ns[i]) / common.NS_PER_S,
-                float(self._health.totals["samples"]),
-                *reference,
-                float(position[i]),
-                float(states.velocity[i]),
-                out.error,
-                out.proportional,
-                out.derivative,
-                out.fractional,
-                out.friction,
-                out.transfer,
-                out.unsaturated,
-                out.effort,
-                float(out.saturated),
-                float(output.live[i]),
-                float(self._deadlines.missed),
-            )
+        rows = controller_state.state_rows(
+            sample_ns,
+            position,
+            self._states.velocity,
+            setpoint,
+            output,
+            sample=self._health.totals["samples"],
+            missed_deadlines=self._deadlines.missed,
+        )
         self._state_publisher.publish(Float64MultiArray(layout=self._state_layout, data=rows))
 
     # --- parameters and diagnostics ------------------------------------------------------

@@ -18,7 +18,15 @@ The bag's metadata ``custom_data`` names the run: ``fracpd.parameters`` (JSON
 through its parameter services as soon as they answer) and
 ``fracpd.parameter_changes`` (JSON list of ``[receive time ns, node, name,
 value]`` from ``/parameter_events`` during the recording: changes and deletions, not
-the declarations of a node starting up).
+the declarations of a node starting up); see :mod:`fracpd_ros.bag.custom_data`.
+
+With ``duration`` > 0 the recorder stops by itself ``duration`` seconds of node
+time (sim time under ``use_sim_time``) after the first message on
+``duration_from`` (or, without it, after it started: at its first ``/clock``
+under sim time), takes what its subscriptions still hold (until they are quiet
+for 50 ms, at most 3 s: stop the publishers once it has finished), closes the
+bag and exits 0. It prints ``started`` and ``finished <wall time of the span,
+s>`` on stdout at the two ends of that span, so a launcher can time the run.
 """
 
 from __future__ import annotations
@@ -26,13 +34,16 @@ from __future__ import annotations
 import functools
 import importlib
 import json
+import math
 import sys
+import time
 from typing import TYPE_CHECKING, Any, Final
 
 from rcl_interfaces.msg import ParameterDescriptor, ParameterEvent
 from rcl_interfaces.srv import GetParameters, ListParameters
 from rclpy.clock import Clock
 from rclpy.clock_type import ClockType
+from rclpy.exceptions import ParameterException
 from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
@@ -55,12 +66,7 @@ from rosbags.interfaces import (
 
 from fracpd_ros import topics
 from fracpd_ros.bag import FLUSH_INTERVAL_S, BagError, BagWriter, StorageFormat
-from fracpd_ros.bag.analysis import (
-    CONTROLLER_NODE,
-    PARAMETER_CHANGES_KEY,
-    PARAMETERS_KEY,
-    TRAJECTORY_NODE,
-)
+from fracpd_ros.bag.custom_data import PARAMETER_CHANGES_KEY, PARAMETERS_KEY
 from fracpd_ros.bag.writer import check_topic_type
 from fracpd_ros.nodes import common
 
@@ -72,22 +78,16 @@ if TYPE_CHECKING:
     from rclpy.task import Future
     from rclpy.topic_endpoint_info import TopicEndpointInfo
 
-NODE_NAME: Final = "fracpd_recorder"
-DEFAULT_TOPICS: Final = (
-    "/joint_states",
-    "/effort_controller/commands",
-    "/joint_commands",
-    "/fracpd_controller/controller_state",
-    "/fracpd_controller/joint_trajectory",
-    "/diagnostics",
-)
+NODE_NAME: Final = topics.RECORDER_NODE
 CLOCK_TOPIC: Final = topics.CLOCK_TOPIC
 DEFAULT_QUEUE_DEPTH: Final = 10000
 DEFAULT_DISCOVERY_INTERVAL_S: Final = 0.1
 FLUSH_TIMER_FRACTION: Final = 0.1
 """The flush timer runs every ``flush_interval``·0.1: a message is flushed within 1.1 intervals."""
 
-PARAMETER_NODES: Final = (CONTROLLER_NODE, TRAJECTORY_NODE)
+PARAMETER_NODES: Final = tuple(
+    topics.node_path(name) for name in (topics.CONTROLLER_NODE, topics.TRAJECTORY_NODE)
+)
 
 
 def _qos_time(duration: Duration) -> QosTime:
@@ -166,6 +166,12 @@ class RecorderNode(Node):
         Once each of these has delivered a message, or is subscribed while it has
         no publisher, ``ready`` is printed on stdout (for a launcher that must not
         start a run before; default none).
+    duration : float
+        Stop after recording this long, s of node time (0, the default: until
+        stopped by a signal).
+    duration_from : str
+        The topic (one of ``topics``) whose first message starts ``duration``;
+        empty (default): the recorder's start (its first ``/clock`` under sim time).
 
     Raises
     ------
@@ -184,7 +190,9 @@ class RecorderNode(Node):
         read_only = ParameterDescriptor(read_only=True)
         bag = str(self.declare_parameter("bag", "", read_only).value)
         storage = str(self.declare_parameter("storage", StorageFormat.MCAP.value, read_only).value)
-        topics = list(self.declare_parameter("topics", list(DEFAULT_TOPICS), read_only).value)
+        recorded = list(
+            self.declare_parameter("topics", list(topics.RECORDED_TOPICS), read_only).value
+        )
         flush_interval_s = float(
             self.declare_parameter("flush_interval", FLUSH_INTERVAL_S, read_only).value
         )
@@ -197,19 +205,29 @@ class RecorderNode(Node):
             ).value
         )
         parameter_nodes = [
-            name if name.startswith("/") else f"/{name}"  # as /parameter_events names nodes
+            topics.node_path(name)  # as /parameter_events names nodes
             for name in self.declare_parameter(
                 "parameter_nodes", list(PARAMETER_NODES), read_only
             ).value
         ]
         ready = self.declare_parameter("ready_topics", Parameter.Type.STRING_ARRAY, read_only)
         self._ready_topics = set(ready.value or ())
-        if self.get_parameter("use_sim_time").value and CLOCK_TOPIC not in topics:
-            topics.append(CLOCK_TOPIC)
-        self._topics = _checked(bag, storage, topics, self._depth, discovery_s)
+        duration_s = float(self.declare_parameter("duration", 0.0, read_only).value)
+        self._duration_from = str(self.declare_parameter("duration_from", "", read_only).value)
+        sim_time = bool(self.get_parameter("use_sim_time").value)
+        if sim_time and CLOCK_TOPIC not in recorded:
+            recorded.append(CLOCK_TOPIC)
+        self._topics = _checked(bag, storage, recorded, self._depth, discovery_s)
         if unknown := sorted(self._ready_topics - set(self._topics)):
             msg = f"parameter ready_topics: {unknown} are not in topics {self._topics}"
             raise ValueError(msg)
+        self._duration_ns = _duration_ns(duration_s, self._duration_from, self._topics)
+        if self._duration_ns and not self._duration_from and sim_time:
+            self._duration_from = CLOCK_TOPIC  # sim time is 0 until the first /clock
+        self._stop_at_ns: int | None = None
+        self._started_s = 0.0
+        self.finished = False
+        """Set once ``duration`` has elapsed: the spin loop then drains and stops."""
         # The bag opens after every check and before any subscription: a start error
         # leaves nothing behind and nothing half-recorded.
         self.writer = BagWriter(
@@ -237,10 +255,14 @@ class RecorderNode(Node):
         )
         self.create_subscription(
             ParameterEvent,
-            "/parameter_events",
+            topics.PARAMETER_EVENTS_TOPIC,
             self._on_parameter_event,
             qos_profile_parameter_events,
         )
+        if self._duration_ns and not self._duration_from:
+            self._start_duration()
+        if self._duration_ns:
+            self.create_timer(discovery_s, self._check_duration, clock=steady)
         self._log.info(
             f"recording {', '.join(self._topics)} into {bag} ({storage}, flush every "
             f"{flush_interval_s:g} s)"
@@ -260,8 +282,7 @@ class RecorderNode(Node):
                 self._log.error(f"not recording {topic}: {exc}")
         if self._ready_topics and all(self._listening(t) for t in self._ready_topics):
             self._ready_topics = set()  # say it once
-            sys.stdout.write("ready\n")
-            sys.stdout.flush()
+            _say("ready")
         for name, (lister, getter) in self._parameter_clients.items():
             if name not in self._asked and lister.service_is_ready() and getter.service_is_ready():
                 self._asked.add(name)
@@ -316,7 +337,27 @@ class RecorderNode(Node):
         if topic not in self._failed:
             if topic not in self.writer.topics and not self._register(topic):
                 return
-            self.writer.write(topic, self.get_clock().now().nanoseconds, data)
+            now = self.get_clock().now().nanoseconds
+            self.writer.write(topic, now, data)
+            if self._duration_ns:
+                if self._stop_at_ns is None and topic == self._duration_from:
+                    self._start_duration(now)
+                self._check_duration(now)
+
+    def _start_duration(self, now_ns: int | None = None) -> None:
+        start = self.get_clock().now().nanoseconds if now_ns is None else now_ns
+        self._stop_at_ns = start + self._duration_ns
+        self._started_s = time.monotonic()
+        _say("started")
+
+    def _check_duration(self, now_ns: int | None = None) -> None:
+        """Finish once ``duration`` has elapsed (from a message, or the timer when none come)."""
+        if self.finished or self._stop_at_ns is None:
+            return
+        now = self.get_clock().now().nanoseconds if now_ns is None else now_ns
+        if now >= self._stop_at_ns:
+            self.finished = True
+            _say(f"finished {time.monotonic() - self._started_s:.6f}")
 
     def _register(self, topic: str) -> bool:
         """Add ``topic`` to the bag with its publishers' QoS and type hash (first message)."""
@@ -385,8 +426,25 @@ class RecorderNode(Node):
         )
 
 
+def _say(line: str) -> None:
+    """A line of the launcher protocol on stdout (``ready``, ``started``, ``finished``)."""
+    sys.stdout.write(line + "\n")
+    sys.stdout.flush()
+
+
+def _duration_ns(duration_s: float, duration_from: str, recorded: list[str]) -> int:
+    """``duration`` in ns after checking it and ``duration_from`` (ValueError names a bad one)."""
+    if not (math.isfinite(duration_s) and duration_s >= 0.0):
+        msg = f"parameter duration = {duration_s!r}: must be a finite time >= 0 s (0: no limit)"
+        raise ValueError(msg)
+    if duration_from and duration_from not in recorded:
+        msg = f"parameter duration_from = {duration_from!r}: not in topics {recorded}"
+        raise ValueError(msg)
+    return round(duration_s * 1e9)
+
+
 def _checked(
-    bag: str, storage: str, topics: list[str], depth: int, discovery_s: float
+    bag: str, storage: str, recorded: list[str], depth: int, discovery_s: float
 ) -> list[str]:
     """The topics to record, after checking every parameter (ValueError names a bad one)."""
     if not bag:
@@ -396,8 +454,8 @@ def _checked(
     if storage not in {s.value for s in StorageFormat}:
         msg = f"parameter storage = {storage!r}: must be one of {allowed}"
         raise ValueError(msg)
-    if not topics or not all(t.startswith("/") for t in topics):
-        msg = f"parameter topics = {topics!r}: must be a non-empty list of names starting '/'"
+    if not recorded or not all(t.startswith("/") for t in recorded):
+        msg = f"parameter topics = {recorded!r}: must be a non-empty list of names starting '/'"
         raise ValueError(msg)
     if depth < 1:
         msg = f"parameter queue_depth = {depth}: must be >= 1"
@@ -405,7 +463,7 @@ def _checked(
     if not discovery_s > 0.0:
         msg = f"parameter discovery_interval = {discovery_s}: must be > 0 s"
         raise ValueError(msg)
-    return list(dict.fromkeys(topics))
+    return list(dict.fromkeys(recorded))
 
 
 def main(args: list[str] | None = None) -> int:
@@ -413,7 +471,7 @@ def main(args: list[str] | None = None) -> int:
     stop = common.init(args)
     try:
         node = RecorderNode()
-    except (BagError, ValueError) as exc:
+    except (BagError, ParameterException, ValueError) as exc:
         print(f"recorder_node: {exc}", file=sys.stderr)  # noqa: T201 - before any logger output
         try_shutdown()
         return 1

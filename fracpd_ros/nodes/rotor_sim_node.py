@@ -13,12 +13,13 @@ Topics (see the README, "Running the loop in ROS 2"):
 ``realtime``: the rotor is integrated exactly over the wall time between events
 (every command's arrival, every state publication at ``state_rate``), and a
 joint whose last command is older than ``command_timeout`` gets zero torque, as
-a drive does. ``lockstep``: sample k is published at sim time k·Ts (``/clock``
-first), and the rotor advances one Ts only when the command for sample k has
-arrived (stamped: equal stamp; Float64MultiArray: counted, see
-:mod:`fracpd_ros.core.lockstep`); the state is re-published after
-``resend_timeout`` (wall) without one. ``/clock`` goes out with every sample,
-or once per ``clock_period`` of sim time.
+a drive does. ``lockstep``: the state of sample k is published stamped with
+sim time k·Ts, then ``/clock`` (the controller answers the state by its stamp,
+which keeps the clock off the critical path); the rotor advances one Ts only
+when the command for sample k has arrived (stamped: equal stamp;
+Float64MultiArray: counted, see :mod:`fracpd_ros.loop.lockstep`), and the
+state is re-published after ``resend_timeout`` (wall) without one. ``/clock``
+goes out with every sample, or once per ``clock_period`` of sim time.
 """
 
 from __future__ import annotations
@@ -36,10 +37,10 @@ from std_msgs.msg import Float64MultiArray
 
 from fracpd_ros import topics
 from fracpd_ros.core import CoreError, RotorState
-from fracpd_ros.core.joint_control import Health, Severity
-from fracpd_ros.core.lockstep import LockstepGate
-from fracpd_ros.core.parameters import SIMULATOR_PARAMETERS, Mode, simulator_settings
-from fracpd_ros.core.rotor_sim import RotorSimulator
+from fracpd_ros.loop.health import Health, Severity
+from fracpd_ros.loop.lockstep import LockstepGate
+from fracpd_ros.loop.parameters import SIMULATOR_PARAMETERS, Mode, simulator_settings
+from fracpd_ros.loop.rotor_sim import RotorSimulator
 from fracpd_ros.nodes import common
 
 if TYPE_CHECKING:
@@ -49,7 +50,7 @@ if TYPE_CHECKING:
     from rclpy.context import Context
     from rclpy.parameter import Parameter
 
-NODE_NAME: Final = "rotor_sim"
+NODE_NAME: Final = topics.SIMULATOR_NODE
 RESEND_CHECKS: Final = 2
 """Resend-timer ticks per ``resend_timeout``."""
 

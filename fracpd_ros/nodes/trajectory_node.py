@@ -6,7 +6,7 @@ Publishes one ``trajectory_msgs/JointTrajectory`` on
 then idles until stopped. The trapezoid (α, t_fin, θ_r;
 defaults 0.2, 1 s, 80 rad) is sent as cubic-Hermite points at its breakpoints,
 which the controller's interpolation reproduces exactly
-(:func:`fracpd_ros.core.trajectory.profile_trajectory`); a step is one point.
+(:func:`fracpd_ros.loop.trajectory.profile_trajectory`); a step is one point.
 With ``start_delay`` 0 the stamp is zero: the motion starts at the
 controller's first sample after receipt; otherwise it starts ``start_delay``
 seconds after publication (node clock: sim time under ``use_sim_time``).
@@ -26,15 +26,15 @@ from rclpy.node import Node
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from fracpd_ros import topics
-from fracpd_ros.core.parameters import TRAJECTORY_PARAMETERS, trajectory_settings
-from fracpd_ros.core.trajectory import profile_trajectory
+from fracpd_ros.loop.parameters import TRAJECTORY_PARAMETERS, trajectory_settings
+from fracpd_ros.loop.trajectory import profile_trajectory
 from fracpd_ros.nodes import common
 
 if TYPE_CHECKING:
     from rclpy.context import Context
     from rclpy.parameter import Parameter
 
-NODE_NAME: Final = "fracpd_trajectory"
+NODE_NAME: Final = topics.TRAJECTORY_NODE
 MATCH_POLL_S: Final = 0.02
 ACK_TIMEOUT_S: Final = 10.0
 

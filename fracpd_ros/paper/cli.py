@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from fracpd_ros.core import PAPER_SAMPLE_TIME_S
+from fracpd_ros.core import PAPER_SAMPLE_TIME_S, TRACKING_COLUMNS, Law
 from fracpd_ros.paper import reference as ref
 from fracpd_ros.paper.tables import (
     GainTable,
@@ -32,13 +32,6 @@ _STEP_COLUMNS = (
     ("rise_time", "t_r,ad"),
     ("overshoot_pct", "OS %"),
 )
-_TABLE4_COLUMNS = (
-    ("e_max", "e_max [rad]"),
-    ("e_mean", "e_mean [rad]"),
-    ("m_max", "M*_max [Nm]"),
-    ("e_s", "E_s [N2m2s]"),
-)
-_LAW_NAMES = {"pd": "PD", "pd_mu": "PD^mu", "pdd_half": "PDD^1/2"}
 
 
 def _cell(computed: float, printed: float, digits: int, *, points: bool = False) -> str:
@@ -75,15 +68,14 @@ def _gain_table(computed: GainTable, printed: GainTable) -> list[str]:
     for law in ("pd", "pdd_half", "pd_mu"):
         ours: dict[str, float] = computed[law]
         paper: dict[str, float] = printed[law]
-        lines += [
-            f"{_LAW_NAMES[law]:<8} {k:<4}    " + _cell(v, paper[k], 5) for k, v in ours.items()
-        ]
+        label = Law(law).info.label
+        lines += [f"{label:<8} {k:<4}    " + _cell(v, paper[k], 5) for k, v in ours.items()]
     return lines
 
 
 def _tracking_table(computed: dict[str, Table], printed: dict[str, Table]) -> list[str]:
     header = f"{'law':<9}{'model':<6}" + "".join(
-        f"{label + ' ours/paper/dev':>30}" for _, label in _TABLE4_COLUMNS
+        f"{label + ' ours/paper/dev':>30}" for label in TRACKING_COLUMNS.values()
     )
     lines = [
         (
@@ -95,15 +87,15 @@ def _tracking_table(computed: dict[str, Table], printed: dict[str, Table]) -> li
     for law in ref.LAWS:
         for model in ("CTS", "DTS"):
             row, paper = computed[model][law], printed[model][law]
-            cells = "".join("  " + _cell(row[k], paper[k], 3) for k, _ in _TABLE4_COLUMNS)
-            lines.append(f"{_LAW_NAMES[law]:<9}{model:<6}{cells}")
+            cells = "".join("  " + _cell(row[k], paper[k], 3) for k in TRACKING_COLUMNS)
+            lines.append(f"{law.info.label:<9}{model:<6}{cells}")
     lines.append("")
     for model in ("CTS", "DTS"):
         parts = []
-        for law in ("pdd_half", "pd_mu"):
+        for law in (Law.PDD_HALF, Law.PD_MU):
             ours = reduction_pct(computed[model], law)
             paper_value = reduction_pct(printed[model], law)
-            parts.append(f"{_LAW_NAMES[law]} {ours:+.1f}% (paper {paper_value:+.1f}%)")
+            parts.append(f"{law.info.label} {ours:+.1f}% (paper {paper_value:+.1f}%)")
         lines.append(f"e_max against PD, {model}: " + ", ".join(parts))
     return lines
 

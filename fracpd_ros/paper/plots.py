@@ -13,6 +13,7 @@ import numpy as np
 
 from fracpd_ros.core import (
     FractionalLoop,
+    Law,
     SimulationResult,
     TrapezoidalProfile,
     Tuning,
@@ -26,9 +27,6 @@ if TYPE_CHECKING:
 
     from matplotlib.figure import Figure
 
-LAW_COLOURS = {"pd": "green", "pd_mu": "red", "pdd_half": "blue"}
-"""The paper's colours; the set-point is black."""
-LAW_LABELS = {"pd": "PD", "pd_mu": r"PD$^\mu$", "pdd_half": r"PDD$^{1/2}$"}
 SET_COLOURS = ("tab:purple", "tab:orange", "black", "tab:cyan", "tab:olive")
 DIMENSIONLESS_DURATIONS = {11: 5.0, 12: 10.0, 13: 20.0}
 
@@ -65,8 +63,8 @@ def _trapezoid_figure(number: int, duration_ad: float, path: Path) -> Path:
     for law, tuning in ref.TRAJECTORY_TUNINGS.items():
         loop = FractionalLoop(tuning.derivative_terms())
         error, _, torque = continuous_response(loop, profile.onsets(), t)
-        colour = LAW_COLOURS[law]
-        axes[0].plot(t, profile.sample(t).position - error, color=colour, label=LAW_LABELS[law])
+        colour = law.info.colour
+        axes[0].plot(t, profile.sample(t).position - error, color=colour, label=law.info.tex)
         axes[1].plot(t, error, color=colour)
         axes[2].plot(t, torque, color=colour)
     for ax, ylabel in zip(
@@ -89,8 +87,8 @@ def _dimensional_figure(
     first = next(iter(runs.values()))
     axes[0].plot(first.time_s, first.reference, color="black", label="set-point")
     for law, result in runs.items():
-        colour = LAW_COLOURS[law]
-        axes[0].plot(result.time_s, result.position, color=colour, label=LAW_LABELS[law])
+        colour = Law(law).info.colour
+        axes[0].plot(result.time_s, result.position, color=colour, label=Law(law).info.tex)
         axes[1].plot(result.time_s, result.error, color=colour)
         axes[2].plot(result.time_s, result.command, color=colour)
     for ax, ylabel in zip(

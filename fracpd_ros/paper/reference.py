@@ -1,23 +1,34 @@
-"""The values printed in the paper (Bruzzone, Fanghella, Baggetta 2020), Tables 1–4."""
+"""The values printed in the paper (Bruzzone, Fanghella, Baggetta 2020), Tables 1–4.
+
+The set-up they were obtained with (Table 3's gains, the trapezoid, the bench)
+is the core's :mod:`fracpd_ros.core.paper_setup`, re-exported here.
+"""
 
 from __future__ import annotations
 
 from typing import Final
 
-from fracpd_ros.core import Tuning
+from fracpd_ros.core import (
+    PAPER_KP,
+    PAPER_OMEGA_N_RAD_S,
+    PAPER_SETTLE_S,
+    PAPER_TRAJECTORY,
+    TABLE3_GAINS,
+    TRACKING_COLUMNS,
+    TRAJECTORY_TUNINGS,
+    TUNING_INERTIA_KGM2,
+    Law,
+)
 
-KP_NM_PER_RAD: Final = 0.25
+KP_NM_PER_RAD: Final = PAPER_KP
 """K_p of Section 7."""
-OMEGA_N_RAD_S: Final = 15.453
+OMEGA_N_RAD_S: Final = PAPER_OMEGA_N_RAD_S
 """ω_n printed in Section 7."""
-TUNING_INERTIA_KGM2: Final = KP_NM_PER_RAD / OMEGA_N_RAD_S**2
-"""J = K_p/ω_n² ≈ 1.0469e-3 kg·m²: the inertia that reproduces Table 3 (the bench's 1.04e-3
-gives ω_n = 15.504 rad/s and K_d 0.34 % lower)."""
 
-TRAJECTORY_ALPHA: Final = 0.2
-TRAJECTORY_DURATION_S: Final = 1.0
-TRAJECTORY_DISPLACEMENT_RAD: Final = 80.0
-RUN_DURATION_S: Final = 1.5
+TRAJECTORY_ALPHA: Final = PAPER_TRAJECTORY.alpha
+TRAJECTORY_DURATION_S: Final = PAPER_TRAJECTORY.duration_s
+TRAJECTORY_DISPLACEMENT_RAD: Final = PAPER_TRAJECTORY.displacement_rad
+RUN_DURATION_S: Final = PAPER_TRAJECTORY.duration_s + PAPER_SETTLE_S
 """Simulated time for Table 4: the motion plus 0.5 s in which the torque dies out."""
 
 # Table 1: (μ, φ) → E_s,ad, settling time, rise time (dimensionless); overshoot 13.5 %.
@@ -38,20 +49,6 @@ TABLE2: Final = {
 }
 OVERSHOOT_PCT: Final = 13.5
 
-# Table 3: dimensional gains (ω_n is OMEGA_N_RAD_S).
-TABLE3_GAINS: Final = {
-    "pd": {"Kp": 0.25, "Kd": 3.236e-2},
-    "pdd_half": {"Kp": 0.25, "Kd": 3.527e-2, "Khd": 0.127},
-    "pd_mu": {"Kp": 0.25, "Kfd": 0.105, "mu": 0.8},
-}
-
-# The three laws compared in Sections 6–7: c′/a″ (PD_1.0), a′ (PD^μ), e″ (PDD^{1/2}).
-TRAJECTORY_TUNINGS: Final = {
-    "pd": Tuning.pd(zeta=1.0),
-    "pd_mu": Tuning.pd_mu(mu=0.8, phi=3.75),
-    "pdd_half": Tuning.pdd_half(zeta=1.09, psi=2.0),
-}
-
 # Table 4: e_max [rad], e_mean [rad], M*_max [N·m], E_s [N²m²s].
 TABLE4: Final = {
     "CTS": {
@@ -70,5 +67,25 @@ TABLE4: Final = {
         "pd_mu": (0.782, 0.313, 0.635, 18.477),
     },
 }
-TABLE4_KEYS: Final = ("e_max", "e_mean", "m_max", "e_s")
-LAWS: Final = ("pd", "pd_mu", "pdd_half")
+TABLE4_KEYS: Final = tuple(TRACKING_COLUMNS)
+"""The order of each Table 4 row above: e_max, e_mean, M*_max, E_s."""
+LAWS: Final = tuple(Law)
+"""The laws in the order of the package's reports (PD, PD^μ, PDD^{1/2})."""
+
+__all__ = [
+    "KP_NM_PER_RAD",
+    "LAWS",
+    "OMEGA_N_RAD_S",
+    "OVERSHOOT_PCT",
+    "RUN_DURATION_S",
+    "TABLE1",
+    "TABLE2",
+    "TABLE3_GAINS",
+    "TABLE4",
+    "TABLE4_KEYS",
+    "TRAJECTORY_ALPHA",
+    "TRAJECTORY_DISPLACEMENT_RAD",
+    "TRAJECTORY_DURATION_S",
+    "TRAJECTORY_TUNINGS",
+    "TUNING_INERTIA_KGM2",
+]

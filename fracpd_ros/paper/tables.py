@@ -8,11 +8,14 @@ from typing import TypedDict
 import numpy as np
 
 from fracpd_ros.core import (
+    GAIN_SYMBOLS,
     PAPER_FRICTION_KF,
     PAPER_MEMORY,
     PAPER_SAMPLE_TIME_S,
+    PAPER_TRAJECTORY,
     ControllerConfig,
     Gains,
+    Law,
     RotorParameters,
     SimulationResult,
     TrapezoidalProfile,
@@ -93,28 +96,25 @@ def trajectory_gains(inertia_kgm2: float = ref.TUNING_INERTIA_KGM2) -> dict[str,
     }
 
 
+def gain_row(gains: Gains) -> dict[str, float]:
+    """One row of Table 3: K_p and the law's own gains under the paper's symbols."""
+    return {GAIN_SYMBOLS[name]: value for name, value in gains.own().items()}
+
+
 def table3(inertia_kgm2: float = ref.TUNING_INERTIA_KGM2) -> GainTable:
     """Table 3 recomputed from the dimensionless sets, K_p and J."""
     gains = trajectory_gains(inertia_kgm2)
-    return {
-        "omega_n": natural_frequency(ref.KP_NM_PER_RAD, inertia_kgm2),
-        "pd": {"Kp": gains["pd"].kp, "Kd": gains["pd"].kd},
-        "pdd_half": {
-            "Kp": gains["pdd_half"].kp,
-            "Kd": gains["pdd_half"].kd,
-            "Khd": gains["pdd_half"].khd,
-        },
-        "pd_mu": {"Kp": gains["pd_mu"].kp, "Kfd": gains["pd_mu"].kfd, "mu": gains["pd_mu"].mu},
-    }
+    return GainTable(
+        omega_n=natural_frequency(ref.KP_NM_PER_RAD, inertia_kgm2),
+        pd=gain_row(gains["pd"]),
+        pdd_half=gain_row(gains["pdd_half"]),
+        pd_mu=gain_row(gains["pd_mu"]),
+    )
 
 
 def paper_trajectory() -> TrapezoidalProfile:
-    """α = 0.2, t_fin = 1 s, θ_r = 80 rad."""
-    return TrapezoidalProfile(
-        alpha=ref.TRAJECTORY_ALPHA,
-        duration_s=ref.TRAJECTORY_DURATION_S,
-        displacement_rad=ref.TRAJECTORY_DISPLACEMENT_RAD,
-    )
+    """α = 0.2, t_fin = 1 s, θ_r = 80 rad (:data:`~fracpd_ros.core.PAPER_TRAJECTORY`)."""
+    return PAPER_TRAJECTORY
 
 
 def paper_dts_config(gains: Gains) -> ControllerConfig:
@@ -178,9 +178,9 @@ def printed_tables() -> Tables:
     }
     t3 = GainTable(
         omega_n=ref.OMEGA_N_RAD_S,
-        pd=ref.TABLE3_GAINS["pd"],
-        pdd_half=ref.TABLE3_GAINS["pdd_half"],
-        pd_mu=ref.TABLE3_GAINS["pd_mu"],
+        pd=gain_row(ref.TABLE3_GAINS[Law.PD]),
+        pdd_half=gain_row(ref.TABLE3_GAINS[Law.PDD_HALF]),
+        pd_mu=gain_row(ref.TABLE3_GAINS[Law.PD_MU]),
     )
     return Tables(table1=t1, table2=t2, table3=t3, table4=t4)
 
@@ -214,4 +214,6 @@ def energy_integral(law: str) -> float:
     steps = round(ref.RUN_DURATION_S / ENERGY_CHECK_STEP_S)
     time_s = np.arange(steps + 1, dtype=np.float64) * ENERGY_CHECK_STEP_S
     result = simulate_continuous(gains, paper_trajectory(), time_s, RotorParameters())
-    return float(np.trapezoid(result.command**2, time_s))
+    squared = result.command**2
+    # The trapezoid rule by hand: numpy 1.26 (Ubuntu 24.04's) has no np.trapezoid.
+    return float(np.sum((squared[1:] + squared[:-1]) * np.diff(time_s)) / 2.0)

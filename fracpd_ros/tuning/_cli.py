@@ -6,6 +6,8 @@ import sys
 import time
 from typing import TYPE_CHECKING, TextIO
 
+from fracpd_ros.tuning.errors import TuningError
+
 if TYPE_CHECKING:
     from pathlib import Path
 
@@ -66,11 +68,20 @@ class ProgressBar:
             self._stream.flush()
 
 
-def output_dir(path: Path) -> Path:
-    """``path`` as an existing directory (created if missing), or :class:`OSError`."""
+def output_dir(path: Path, flag: str = "--out") -> Path:
+    """``path`` as an existing directory (created if missing).
+
+    Raises
+    ------
+    TuningError
+        ``path`` is a file (named with ``flag``).
+    OSError
+        The directory cannot be created.
+
+    """
     if path.exists() and not path.is_dir():
-        msg = f"{path}: exists and is not a directory"
-        raise NotADirectoryError(msg)
+        msg = f"{flag} {path}: exists and is not a directory"
+        raise TuningError(msg)
     path.mkdir(parents=True, exist_ok=True)
     return path
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -80,8 +81,24 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _check(args: argparse.Namespace) -> None:
+    """Raise a :class:`TuningError` naming the first invalid option."""
+    for flag, value in (
+        ("--kp", args.kp),
+        ("--tuning-inertia", args.tuning_inertia),
+        ("--inertia", args.inertia),
+        ("--sample-time", args.sample_time),
+    ):
+        if not (math.isfinite(value) and value > 0.0):
+            msg = f"{flag} {value:g}: must be finite and > 0"
+            raise TuningError(msg)
+    if args.memory < 1:
+        msg = f"--memory {args.memory}: must be an integer >= 1"
+        raise TuningError(msg)
+
+
 def _responses(args: argparse.Namespace) -> dict[str, LawResponse]:
-    responses = {}
+    responses: dict[str, LawResponse] = {}
     try:
         rotor = RotorParameters(inertia_kgm2=args.inertia)
     except CoreError as exc:
@@ -159,6 +176,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``fracpd-bode``."""
     args = build_parser().parse_args(argv)
     try:
+        _check(args)  # every option checked before any folder is made
         out = output_dir(args.out)
         responses = _responses(args)
         rows = [] if args.no_dts else dts_rows()

@@ -46,8 +46,8 @@ from fracpd_ros.tuning.errors import TuningError
 if TYPE_CHECKING:
     from collections.abc import Callable
 
-FloatArray = npt.NDArray[np.float64]
-ComplexArray = npt.NDArray[np.complex128]
+    from fracpd_ros.aliases import ComplexArray, FloatArray
+
 
 OMEGA_POINTS = 800
 """Frequencies in a default grid (log-spaced)."""

@@ -20,7 +20,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Final
 
 import numpy as np
-import numpy.typing as npt
 
 from fracpd_ros.core import CoreError, Law, StepMetrics, Tuning, step_metrics
 from fracpd_ros.tuning.errors import TuningError
@@ -29,10 +28,9 @@ from fracpd_ros.tuning.evaluation import evaluate
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
+    from fracpd_ros.aliases import BoolArray, FloatArray
     from fracpd_ros.tuning.maps import StepMap
 
-FloatArray = npt.NDArray[np.float64]
-BoolArray = npt.NDArray[np.bool_]
 
 FREE: Final = {Law.PD: "zeta", Law.PD_MU: "phi", Law.PDD_HALF: "zeta"}
 """The parameter each law's tuner solves for."""

@@ -23,10 +23,9 @@ from fracpd_ros.tuning.errors import TuningError
 from fracpd_ros.tuning.evaluation import evaluate
 
 if TYPE_CHECKING:
+    from fracpd_ros.aliases import BoolArray, FloatArray
     from fracpd_ros.tuning.evaluation import Progress
 
-FloatArray = npt.NDArray[np.float64]
-BoolArray = npt.NDArray[np.bool_]
 
 AXES: Final = {Law.PD_MU: ("mu", "phi"), Law.PDD_HALF: ("zeta", "psi")}
 """The two dimensionless parameters of each mapped law (Eqs. 11–13), first and second axis."""

@@ -11,9 +11,9 @@ import numpy as np
 
 from fracpd_ros.tuning._cli import ProgressBar, fail, output_dir
 from fracpd_ros.tuning.errors import TuningError
-from fracpd_ros.tuning.evaluation import default_workers
+from fracpd_ros.tuning.evaluation import default_workers, positive_int
 from fracpd_ros.tuning.loci import PD_EQUIVALENT_ZETAS, equal_overshoot_loci
-from fracpd_ros.tuning.maps import AXES, PAPER_STEPS, MapGrid, compute_map
+from fracpd_ros.tuning.maps import AXES, AXIS_MAX, PAPER_STEPS, MapGrid, axis_values, compute_map
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
@@ -81,11 +81,27 @@ def _describe(step_map: StepMap) -> str:
     )
 
 
-def _run(args: argparse.Namespace, out: Path) -> list[Path]:
-    written: list[Path] = []
+def _grids(args: argparse.Namespace) -> list[MapGrid]:
+    """The grid of each law asked for (a TuningError names a bad step)."""
+    grids = []
     for law in args.law:
-        first, second = AXES[next(m for m in AXES if m.value == law)]
-        grid = MapGrid.regular(law, getattr(args, f"{first}_step"), getattr(args, f"{second}_step"))
+        names = AXES[next(m for m in AXES if m.value == law)]
+        steps = [getattr(args, f"{name}_step") for name in names]
+        for name, step in zip(names, steps, strict=True):
+            try:
+                axis_values(name, step)
+            except TuningError as exc:
+                msg = f"--{name}-step {step:g}: must be in (0, {AXIS_MAX[name]:g}]"
+                raise TuningError(msg) from exc
+        grids.append(MapGrid.regular(law, *steps))
+    positive_int("--workers", args.workers)
+    return grids
+
+
+def _run(args: argparse.Namespace, grids: list[MapGrid], out: Path) -> list[Path]:
+    written: list[Path] = []
+    for grid in grids:
+        law = grid.law.value
         bar = ProgressBar(law, grid.shape[0] * grid.shape[1])
         step_map = compute_map(grid, workers=args.workers, progress=bar)
         bar.close()
@@ -111,8 +127,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``fracpd-maps``."""
     args = build_parser().parse_args(argv)
     try:
+        grids = _grids(args)  # every option checked before any folder is made
         out = output_dir(args.out)
-        written = _run(args, out)
+        written = _run(args, grids, out)
     except TuningError as exc:
         return fail(PROG, str(exc))
     except OSError as exc:

@@ -3,33 +3,27 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Final
+from typing import TYPE_CHECKING
 
-from fracpd_ros.core import Gains, Law, Tuning
+from fracpd_ros import topics
+from fracpd_ros.core import DIMENSIONLESS, GAINS, Gains, Tuning
+from fracpd_ros.loop.parameters import params_file_text as node_params_file_text
+from fracpd_ros.loop.parameters import write_params_file as write_node_params_file
 from fracpd_ros.tuning.errors import TuningError
 
 if TYPE_CHECKING:
+    from collections.abc import Mapping
     from pathlib import Path
 
-NODE_NAME: Final = "fracpd_controller"
-"""Name of the controller node whose parameters the file sets."""
-LAW_GAINS: Final = {Law.PD: ("kd",), Law.PD_MU: ("kfd", "mu"), Law.PDD_HALF: ("kd", "khd")}
-"""The node parameters each law uses beyond ``law``, ``kp`` and ``inertia``."""
-LAW_PARAMETERS: Final = {Law.PD: ("zeta",), Law.PD_MU: ("mu", "phi"), Law.PDD_HALF: ("zeta", "psi")}
-"""The dimensionless parameters of each law (Eqs. 11–13)."""
-DIMENSIONLESS: Final = ("mu", "zeta", "psi", "phi")
-GAINS: Final = ("kp", "kd", "khd", "kfd")
-
-ParameterValue = str | float
+    from fracpd_ros.aliases import ParameterValue
 
 
 def node_parameters(gains: Gains, inertia_kgm2: float) -> dict[str, ParameterValue]:
-    """``law``, ``kp``, the law's own gains (:data:`LAW_GAINS`) and ``inertia`` (J in kg·m²)."""
+    """``law``, ``kp``, the law's own gains (:attr:`LawInfo.gains`) and ``inertia`` (J, kg·m²)."""
     if not (math.isfinite(inertia_kgm2) and inertia_kgm2 > 0.0):
         msg = f"inertia={inertia_kgm2!r} kg·m²: must be finite and > 0"
         raise TuningError(msg)
-    own = {name: float(getattr(gains, name)) for name in LAW_GAINS[gains.law]}
-    return {"law": gains.law.value, "kp": gains.kp, **own, "inertia": float(inertia_kgm2)}
+    return {"law": gains.law.value, **gains.own(), "inertia": float(inertia_kgm2)}
 
 
 def summary(
@@ -47,24 +41,11 @@ def summary(
     return values
 
 
-def _yaml_scalar(value: ParameterValue) -> str:
-    """A plain YAML scalar; floats always carry a '.' so every loader reads a double."""
-    if isinstance(value, str):
-        return value
-    text = repr(float(value))
-    mantissa, _, exponent = text.partition("e")
-    if "." not in mantissa:
-        mantissa += ".0"
-    return f"{mantissa}e{exponent}" if exponent else mantissa
+def params_file_text(parameters: Mapping[str, ParameterValue]) -> str:
+    """The ROS 2 params-file (``--ros-args --params-file``) for ``controller_node``."""
+    return node_params_file_text(topics.CONTROLLER_NODE, parameters)
 
 
-def params_file_text(parameters: dict[str, ParameterValue]) -> str:
-    """The ROS 2 params-file (``--ros-args --params-file``) for :data:`NODE_NAME`."""
-    lines = [f"{NODE_NAME}:", "  ros__parameters:"]
-    lines += [f"    {name}: {_yaml_scalar(value)}" for name, value in parameters.items()]
-    return "\n".join(lines) + "\n"
-
-
-def write_params_file(path: Path, parameters: dict[str, ParameterValue]) -> None:
+def write_params_file(path: Path, parameters: Mapping[str, ParameterValue]) -> None:
     """Write :func:`params_file_text` to ``path`` (UTF-8)."""
-    path.write_text(params_file_text(parameters), encoding="utf-8")
+    write_node_params_file(path, topics.CONTROLLER_NODE, parameters)

@@ -36,8 +36,6 @@ INDEX_LABELS: Final = {
     "settling_energy": (6, r"dimensionless settling energy $E_{s,ad}$"),
 }
 """Figure number in the paper and axis label of each index."""
-LAW_LABELS: Final = {"pd": "PD", "pd_mu": r"PD$^\mu$", "pdd_half": r"PDD$^{1/2}$"}
-LAW_COLOURS: Final = {"pd": "green", "pd_mu": "red", "pdd_half": "blue"}
 ENERGY_PERCENTILE = 95.0
 """The settling-energy plots are clipped here: E_s,ad grows without bound near μ = 2."""
 _MASK_COLOURS = ListedColormap(["0.55", "#f3c98b"])
@@ -82,7 +80,7 @@ def _contour(step_map: StepMap, name: str, path: Path) -> Path:
     )
     ax.set_xlabel(f"{SYMBOLS[first_name]} [-]")
     ax.set_ylabel(f"{SYMBOLS[second_name]} [-]")
-    ax.set_title(f"Figure {number}: {LAW_LABELS[grid.law.value]}, {label}{note}", fontsize=9)
+    ax.set_title(f"Figure {number}: {grid.law.info.tex}, {label}{note}", fontsize=9)
     return _save(fig, path)
 
 
@@ -100,7 +98,7 @@ def _surface(step_map: StepMap, name: str, path: Path) -> Path:
     ax.set_ylabel(f"{SYMBOLS[second_name]} [-]")
     ax.set_zlabel(label, fontsize=8)
     ax.set_title(
-        f"Figure {number}: {LAW_LABELS[grid.law.value]}{note}; gaps: unstable or not settled",
+        f"Figure {number}: {grid.law.info.tex}{note}; gaps: unstable or not settled",
         fontsize=9,
     )
     return _save(fig, path)
@@ -145,7 +143,7 @@ def loci_figure(loci: list[Locus], path: Path) -> Path:
     ax.set_xlabel(f"{SYMBOLS[axes[0]]} [-]")
     ax.set_ylabel(f"{SYMBOLS[axes[1]]} [-]")
     number = 7 if law is Law.PD_MU else 8
-    ax.set_title(f"Figure {number}: {LAW_LABELS[law.value]} loci of equal overshoot", fontsize=9)
+    ax.set_title(f"Figure {number}: {law.info.tex} loci of equal overshoot", fontsize=9)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     return _save(fig, path)
@@ -171,7 +169,7 @@ def bode_figures(responses: dict[str, LawResponse], out_dir: Path) -> list[Path]
         "velocity path = Tustin derivative"
     )
     for law, r in responses.items():
-        colour, label = LAW_COLOURS[law], LAW_LABELS[law]
+        colour, label = Law(law).info.colour, Law(law).info.tex
         magnitude.plot(
             r.omega_rad_s, 20 * np.log10(np.abs(r.controller)), color=colour, label=label
         )
@@ -193,7 +191,7 @@ def bode_figures(responses: dict[str, LawResponse], out_dir: Path) -> list[Path]
         "open loop L = C/(J s²): continuous (solid), implemented (dashed)"
     )
     for law, r in responses.items():
-        colour, label = LAW_COLOURS[law], LAW_LABELS[law]
+        colour, label = Law(law).info.colour, Law(law).info.tex
         for values, style, margins, kind in (
             (r.open_loop, "-", r.margins, "cont."),
             (r.open_loop_implemented, "--", r.margins_implemented, "impl."),

@@ -9,18 +9,11 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from fracpd_ros.core import CoreError, Law
+from fracpd_ros.core import DIMENSIONLESS, CoreError, Law
 from fracpd_ros.tuning._cli import fail
 from fracpd_ros.tuning.errors import TuningError
 from fracpd_ros.tuning.loci import FIXED, FREE, check_overshoot, pd_overshoot_pct, tune
-from fracpd_ros.tuning.params import (
-    DIMENSIONLESS,
-    LAW_GAINS,
-    LAW_PARAMETERS,
-    node_parameters,
-    summary,
-    write_params_file,
-)
+from fracpd_ros.tuning.params import node_parameters, summary, write_params_file
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
@@ -108,7 +101,9 @@ def _text(result: TunedSet, gains: Gains | None, args: argparse.Namespace) -> st
     target = "" if result.target_pct is None else f" (target {result.target_pct:.4f} %)"
     lines = [
         f"law {tuning.law.value}: "
-        + ", ".join(f"{name} = {getattr(tuning, name):.6g}" for name in LAW_PARAMETERS[tuning.law]),
+        + ", ".join(
+            f"{name} = {getattr(tuning, name):.6g}" for name in tuning.law.info.dimensionless
+        ),
         (
             f"step (exact CTS): overshoot {m.overshoot_pct:.4f} %{target}, settling time "
             f"{m.settling_time:.3f}, rise time {m.rise_time:.3f}, settling energy "
@@ -117,7 +112,7 @@ def _text(result: TunedSet, gains: Gains | None, args: argparse.Namespace) -> st
     ]
     if gains is not None:
         own = ", ".join(
-            f"{name} = {getattr(gains, name):.6g} {_UNITS[name]}" for name in LAW_GAINS[gains.law]
+            f"{name} = {getattr(gains, name):.6g} {_UNITS[name]}" for name in gains.law.info.gains
         )
         lines.append(f"gains for kp = {gains.kp:g} N*m/rad, J = {args.inertia:g} kg*m^2: {own}")
     return "\n".join(lines)

@@ -8,9 +8,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pytest
 
+from fracpd_ros import topics
 from fracpd_ros.bag import BagWriter, jazzy_typestore
+from fracpd_ros.bag.custom_data import PARAMETER_CHANGES_KEY, PARAMETERS_KEY
+from fracpd_ros.bag.messages import controller_state_cdr, trajectory_cdr
 from fracpd_ros.core import PAPER_SAMPLE_TIME_S, simulate_discrete
-from fracpd_ros.core.trajectory import profile_trajectory
+from fracpd_ros.loop.controller_state import row, simulation_row
+from fracpd_ros.loop.trajectory import profile_trajectory
 from fracpd_ros.paper.tables import paper_dts_config, paper_trajectory, trajectory_gains
 
 if TYPE_CHECKING:
@@ -74,47 +78,26 @@ def float_array_cdr() -> Callable[[list[float], list[str] | None], bytes]:
     return float_array
 
 
-STATE_FIELDS = (
-    "stamp",
-    "sample",
-    "trajectory_time",
-    "position_ref",
-    "velocity_ref",
-    "position",
-    "velocity",
-    "error",
-    "effort",
-)
-"""Columns of the controller state rows written by the synthetic runs (a subset of the node's)."""
 PRE_START_SAMPLES = 5
 
 
-def controller_state(joint: str, rows: list[tuple[float, ...]]) -> bytes:
-    """A ``~/controller_state`` message: one row per joint, layout labels as the node writes."""
-    store = jazzy_typestore()
-    types = store.types
-    dimension = types["std_msgs/msg/MultiArrayDimension"]
-    layout = types["std_msgs/msg/MultiArrayLayout"](
-        dim=[
-            dimension(label=joint, size=1, stride=len(STATE_FIELDS)),
-            dimension(label=",".join(STATE_FIELDS), size=len(STATE_FIELDS), stride=1),
-        ],
-        data_offset=0,
-    )
-    data = np.array([v for row in rows for v in row], dtype=np.float64)
-    message = types[ARRAY](layout=layout, data=data)
-    return bytes(store.serialize_cdr(message, ARRAY))
-
-
-def write_run_bag(
-    path: Path, law: str, duration_s: float, trajectory: str = "topic", lost: range = range(0)
+def write_run_bag(  # noqa: PLR0913 - what the synthetic recording holds
+    path: Path,
+    law: str,
+    duration_s: float,
+    trajectory: str = "topic",
+    *,
+    lost: range = range(0),
+    held: range = range(0),
+    repeated: range = range(0),
 ) -> SimulationResult:
     """A bag of the paper's DTS run of ``law``, as recorder_node would store it.
 
     ``PRE_START_SAMPLES`` samples before the trajectory (trajectory_time NaN)
     come first; the run lasts ``duration_s``. ``trajectory``: ``topic`` records
     the trajectory message, ``parameters`` only the trajectory node's
-    parameters, ``none`` neither. The run's samples ``lost`` are left out.
+    parameters, ``none`` neither. The run's samples ``lost`` are left out, those
+    ``held`` are marked as held by the watchdog, those ``repeated`` written twice.
     """
     gains = trajectory_gains()[law]
     result = simulate_discrete(paper_dts_config(gains), paper_trajectory(), duration_s)
@@ -129,9 +112,9 @@ def write_run_bag(
         "joints": ["axis"],
         "use_sim_time": True,
     }
-    nodes: dict[str, dict[str, object]] = {"/fracpd_controller": controller}
+    nodes: dict[str, dict[str, object]] = {topics.node_path(topics.CONTROLLER_NODE): controller}
     if trajectory == "parameters":
-        nodes["/fracpd_trajectory"] = {
+        nodes[topics.node_path(topics.TRAJECTORY_NODE)] = {
             "joints": ["axis"],
             "profile": "trapezoid",
             "alpha": 0.2,
@@ -140,62 +123,28 @@ def write_run_bag(
             "start_position": 0.0,
             "start_delay": 0.0,
         }
-    nan = float("nan")
     ts = PAPER_SAMPLE_TIME_S
     with BagWriter(path) as writer:
-        writer.add_topic("/fracpd_controller/controller_state", ARRAY)
+        writer.add_topic(topics.CONTROLLER_STATE_TOPIC, ARRAY)
         if trajectory == "topic":
-            writer.add_topic("/fracpd_controller/joint_trajectory", TRAJECTORY)
-            writer.write("/fracpd_controller/joint_trajectory", 0, paper_trajectory_message())
+            writer.add_topic(topics.TRAJECTORY_TOPIC, TRAJECTORY)
+            message = trajectory_cdr(profile_trajectory(paper_trajectory(), ("axis",)))
+            writer.write(topics.TRAJECTORY_TOPIC, 0, message)
         for k in range(PRE_START_SAMPLES):
-            row = (k * ts, float(k), nan, nan, nan, 0.0, 0.0, 0.0, 0.0)
-            writer.write("/fracpd_controller/controller_state", k, controller_state("axis", [row]))
-        for k, t in enumerate(result.time_s):
+            idle = row({"stamp": k * ts, "sample": k, "live": 1.0, "effort": 0.0, "error": 0.0})
+            writer.write(topics.CONTROLLER_STATE_TOPIC, k, controller_state_cdr(("axis",), idle))
+        for k in range(result.time_s.size):
             if k in lost:
                 continue
-            row = (
-                (k + PRE_START_SAMPLES) * ts,
-                float(k + PRE_START_SAMPLES),
-                float(t),
-                float(result.reference[k]),
-                float(result.reference_velocity[k]),
-                float(result.position[k]),
-                float(result.velocity[k]),
-                float(result.error[k]),
-                float(result.command[k]),
-            )
-            stamp = round((k + PRE_START_SAMPLES) * ts * 1e9)
-            writer.write(
-                "/fracpd_controller/controller_state", stamp, controller_state("axis", [row])
-            )
-        writer.set_custom_data("fracpd.parameters", json.dumps(nodes))
-        writer.set_custom_data("fracpd.parameter_changes", "[]")
+            sample = k + PRE_START_SAMPLES
+            values = simulation_row(result, k, sample=sample, live=k not in held)
+            stamp = round(sample * ts * 1e9)
+            for _ in range(2 if k in repeated else 1):
+                message = controller_state_cdr(("axis",), values)
+                writer.write(topics.CONTROLLER_STATE_TOPIC, stamp, message)
+        writer.set_custom_data(PARAMETERS_KEY, json.dumps(nodes))
+        writer.set_custom_data(PARAMETER_CHANGES_KEY, "[]")
     return result
-
-
-def paper_trajectory_message() -> bytes:
-    """The paper's trapezoid as trajectory_node sends it (cubic Hermite breakpoints)."""
-    store = jazzy_typestore()
-    types = store.types
-    points = []
-    for point in profile_trajectory(paper_trajectory(), ("axis",)).points:
-        sec, nanosec = divmod(round(point.time_from_start_s * 1e9), 1_000_000_000)
-        points.append(
-            types["trajectory_msgs/msg/JointTrajectoryPoint"](
-                positions=np.array(point.positions),
-                velocities=np.array(point.velocities),
-                accelerations=np.array([]),
-                effort=np.array([]),
-                time_from_start=types["builtin_interfaces/msg/Duration"](sec=sec, nanosec=nanosec),
-            )
-        )
-    stamp = types["builtin_interfaces/msg/Time"](sec=0, nanosec=0)
-    message = types[TRAJECTORY](
-        header=types["std_msgs/msg/Header"](stamp=stamp, frame_id=""),
-        joint_names=["axis"],
-        points=points,
-    )
-    return bytes(store.serialize_cdr(message, TRAJECTORY))
 
 
 @pytest.fixture

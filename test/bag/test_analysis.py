@@ -85,6 +85,9 @@ def test_states_lost_or_a_late_start_are_errors(tmp_path: Path, run_bag: RunBag)
     run_bag(tmp_path / "late", "pd", 1.5, lost=range(10))
     with pytest.raises(BagError, match=r"first recorded sample is at τ = 0\.06 s, not at its"):
         analyze_bag(tmp_path / "late")
+    run_bag(tmp_path / "first", "pd", 1.5, lost=range(1))  # only the run's first state
+    with pytest.raises(BagError, match=r"τ = 0\.006 s, not at its start \(τ = 0\)"):
+        analyze_bag(tmp_path / "first")
     # The end of the run lost, the recording going on after it (as a stalled recorder
     # once gave in CI): no gap inside the window, but the window is not covered.
     run_bag(tmp_path / "tail", "pd", 2.0, lost=range(154, 251))
@@ -93,6 +96,20 @@ def test_states_lost_or_a_late_start_are_errors(tmp_path: Path, run_bag: RunBag)
     # States lost only after the run are not the run's.
     run_bag(tmp_path / "after", "pd", 2.0, lost=range(251, 260))
     assert analyze_bag(tmp_path / "after").time_s.size == 251
+
+
+def test_a_repeated_state_does_not_hide_a_lost_one(tmp_path: Path, run_bag: RunBag) -> None:
+    # One row twice and another missing: the counter steps sum to the right total,
+    # yet the run is not what the controller did.
+    run_bag(tmp_path / "both", "pd", 1.5, lost=range(120, 121), repeated=range(60, 61))
+    with pytest.raises(BagError, match=r"1 controller states of the run are repeated"):
+        analyze_bag(tmp_path / "both")
+
+
+def test_samples_held_by_the_watchdog_are_an_error(tmp_path: Path, run_bag: RunBag) -> None:
+    run_bag(tmp_path / "held", "pd", 1.5, held=range(30, 34))
+    with pytest.raises(BagError, match=r"the watchdog held axis at zero effort for 4 of 251"):
+        analyze_bag(tmp_path / "held")
 
 
 def test_a_bag_without_controller_state_is_an_error(tmp_path: Path) -> None:
@@ -144,3 +161,20 @@ def test_cli_reports_a_bad_bag_and_analyses_the_others(
     assert "bad: expected one .mcap or .db3 storage file, found none" in captured.err
     assert main([str(tmp_path / "good"), "--plots", str(tmp_path / "good" / "good.mcap")]) == 2
     assert "exists and is not a directory" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--t-fin", "nan"], "--t-fin nan: must be a finite time >= 0 s"),
+        (["--t-fin", "-1"], "--t-fin -1: must be a finite time >= 0 s"),
+        (["--settle", "-0.5"], "--settle -0.5: must be a finite time >= 0 s"),
+    ],
+)
+def test_bad_times_are_refused_naming_the_flag_before_any_bag_is_read(
+    argv: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main([str(tmp_path / "no_such_bag"), *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err
+    assert "no_such_bag" not in err

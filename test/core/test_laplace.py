@@ -41,9 +41,15 @@ def test_principal_sheet_poles_of_pdd_half_match_the_quartic_in_sqrt_s() -> None
     assert loop.stable
 
 
-def test_unstable_loop_is_flagged() -> None:
-    # PD^μ with μ = 2 and no damping adds to the inertia only: poles on the axis.
-    assert not FractionalLoop((Term(-0.5, 1.0),)).stable
+def test_unstable_and_marginal_loops_are_flagged() -> None:
+    # Negative damping, s² − 0.5 s + 1: poles 0.25 ± 0.968i, in the right half-plane.
+    unstable = FractionalLoop((Term(-0.5, 1.0),))
+    assert_allclose(sorted(unstable.poles.real), [0.25, 0.25], rtol=1e-9)
+    assert not unstable.stable
+    # PD^μ with μ = 2 only adds to the inertia, 1.5 s² + 1: poles on the imaginary axis.
+    marginal = FractionalLoop((Term(0.5, 2.0),))
+    assert_allclose(np.abs(marginal.poles.imag), math.sqrt(1 / 1.5), rtol=1e-9)
+    assert not marginal.stable
 
 
 def test_impulses_and_zero_time_are_left_out() -> None:

@@ -34,7 +34,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from fracpd_ros import topics
-from fracpd_ros.core.parameters import SIMULATOR_PARAMETERS, defaults
+from fracpd_ros.loop.parameters import SIMULATOR_PARAMETERS, defaults
 from fracpd_ros.nodes import common
 
 if TYPE_CHECKING:

@@ -15,9 +15,10 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from fracpd_ros.core import ControllerConfig, FractionalController, Gains
+from fracpd_ros.core import ControllerConfig, FractionalController, Gains, Law
+from fracpd_ros.loop.controller_state import STATE_FIELDS
 from fracpd_ros.nodes import common
-from fracpd_ros.nodes.controller_node import STATE_FIELDS, ControllerNode
+from fracpd_ros.nodes.controller_node import ControllerNode
 from fracpd_ros.paper import reference
 
 if TYPE_CHECKING:
@@ -54,15 +55,14 @@ def matched(probe: Probe, publisher: Any) -> None:  # noqa: ANN401
 
 @pytest.mark.parametrize("law", reference.LAWS)
 def test_the_config_files_load_table_3(
-    probe_with_args: Callable[[list[str]], Probe], law: str
+    probe_with_args: Callable[[list[str]], Probe], law: Law
 ) -> None:
     probe = probe_with_args(["--ros-args", "--params-file", str(CONFIG / f"{law}.yaml")])
     node = ControllerNode(context=probe.context)
     probe.add(node)
     gains = node._bank.config.gains  # noqa: SLF001 - what the law runs with
     assert gains.law.value == law
-    for name, printed in reference.TABLE3_GAINS[law].items():
-        assert getattr(gains, name.lower()) == printed
+    assert gains == reference.TABLE3_GAINS[law]
     config = node._bank.config  # noqa: SLF001
     assert (config.sample_time_s, config.memory, config.friction_kf) == (0.006, 6, 1.45e-3)
 
@@ -265,6 +265,10 @@ def test_joints_are_picked_by_name_and_the_state_topic_labels_its_values(probe: 
     assert layout.dim[0].label == "a,b"
     assert layout.dim[1].label.split(",") == list(STATE_FIELDS)
     assert (layout.dim[0].size, layout.dim[1].size) == (2, len(STATE_FIELDS))
+    assert (layout.dim[0].stride, layout.dim[1].stride) == (
+        2 * len(STATE_FIELDS),
+        len(STATE_FIELDS),
+    )
     row_b = dict(zip(STATE_FIELDS, rows[0].data[len(STATE_FIELDS) :], strict=True))
     assert (row_b["position_ref"], row_b["error"], row_b["effort"]) == (2.0, 2.0, 0.5)
     assert row_b["trajectory_time"] == 0.0

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import itertools
 import json
-import math
 import os
 import select
 import shutil
@@ -16,10 +15,8 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
 import pytest
 import rclpy
-from builtin_interfaces.msg import Duration
 from rclpy.context import Context
 from rclpy.duration import Duration as RclDuration
 from rclpy.executors import SingleThreadedExecutor
@@ -30,17 +27,10 @@ from rclpy.utilities import try_shutdown
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from trajectory_msgs.msg import JointTrajectory
 
 from fracpd_ros.bag import BagReader
-from fracpd_ros.bag.analysis import analyze_bag
-from fracpd_ros.bringup import MonitorRecord, run_metrics
-from fracpd_ros.core import Law
-from fracpd_ros.core.parameters import DEFAULT_JOINTS
-from fracpd_ros.core.trajectory import profile_trajectory
 from fracpd_ros.nodes import common
-from fracpd_ros.paper.reference import RUN_DURATION_S, TABLE3_GAINS
-from fracpd_ros.paper.tables import paper_trajectory
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Iterator
@@ -317,130 +307,98 @@ def test_run_parameters_come_from_the_controller(ros: Node, tmp_path: Path) -> N
     assert [c[1:] for c in changes] == [["/fracpd_controller", "kp", 0.3]]
 
 
-def wait_ready(process: subprocess.Popen[str]) -> None:
+def read_lines(process: subprocess.Popen[str], pending: list[str]) -> list[str]:
+    """The complete lines the process has printed since the last call (no waiting)."""
     assert process.stdout is not None
-    ready, _, _ = select.select([process.stdout], [], [], MATCH_TIMEOUT_S)
-    assert ready, f"{process.args!r} did not report ready"
-    assert process.stdout.readline().strip() == "ready"
+    lines = []
+    while select.select([process.stdout], [], [], 0.0)[0]:
+        chunk = os.read(process.stdout.fileno(), 4096).decode()
+        if not chunk:
+            break
+        *complete, pending[0] = (pending[0] + chunk).split("\n")
+        lines += complete
+    return lines
 
 
-def launch(argv: list[str], log: Path) -> subprocess.Popen[str]:
-    """A node process with its output in ``log``."""
-    with log.open("w") as stream:
-        process = subprocess.Popen(argv, stdout=stream, stderr=stream, text=True)
-    _STARTED.append(process)
-    return process
+def record_until_finished(
+    recorder: subprocess.Popen[str], publish_next: Callable[[], None]
+) -> tuple[list[str], float]:
+    """Publish until the recorder says ``finished``; its lines and how long it took to exit."""
+    lines: list[str] = []
+    pending = [""]
+    deadline = time.monotonic() + MATCH_TIMEOUT_S
+    while not any(line.startswith("finished") for line in lines):
+        assert time.monotonic() < deadline, f"the recorder did not finish: {lines}"
+        assert recorder.poll() is None, recorder.communicate()
+        publish_next()
+        time.sleep(0.002)
+        lines += read_lines(recorder, pending)
+    stopped = time.monotonic()
+    out, _ = recorder.communicate(timeout=EXIT_TIMEOUT_S)
+    return lines + (pending[0] + out).split(), time.monotonic() - stopped
 
 
-def paper_goal() -> JointTrajectory:
-    """The paper's trapezoid for the simulator's joint, as trajectory_node sends it."""
-    trajectory = profile_trajectory(paper_trajectory(), DEFAULT_JOINTS)
-    goal = JointTrajectory(joint_names=list(trajectory.joint_names))
-    for point in trajectory.points:
-        sec, nanosec = divmod(round(point.time_from_start_s * 1e9), 1_000_000_000)
-        goal.points.append(
-            JointTrajectoryPoint(
-                positions=list(point.positions),
-                velocities=list(point.velocities),
-                time_from_start=Duration(sec=sec, nanosec=nanosec),
-            )
-        )
-    return goal
-
-
-class StateLog:
-    """``~/controller_state`` rows of a run, as ``loop_monitor_node`` records them."""
-
-    def __init__(self, node: Node) -> None:
-        self.joints: list[str] = []
-        self.fields: list[str] = []
-        self.rows: list[list[float]] = []
-        self.received_ns: list[int] = []
-        self.messages = 0
-        node.create_subscription(
-            Float64MultiArray, STATE_TOPIC, self._on_state, QoSProfile(depth=10000)
-        )
-
-    def _on_state(self, message: Float64MultiArray) -> None:
-        self.messages += 1
-        self.joints = message.layout.dim[0].label.split(",")
-        self.fields = message.layout.dim[1].label.split(",")
-        tau = message.data[self.fields.index("trajectory_time")]
-        if math.isfinite(tau) and tau >= 0.0:
-            self.rows.append(list(message.data))
-            self.received_ns.append(time.monotonic_ns())
-
-    def record(self) -> MonitorRecord:
-        """The run in ``loop_monitor_node``'s JSON layout (one joint)."""
-        (joint,) = self.joints
-        return MonitorRecord(
-            joints=self.joints,
-            fields=self.fields,
-            rows={joint: self.rows},
-            received_ns=self.received_ns,
-        )
-
-    def done(self, duration_s: float) -> bool:
-        clock = self.fields.index("trajectory_time") if self.fields else 0
-        return bool(self.rows) and self.rows[-1][clock] >= duration_s - 1e-9
-
-
-@pytest.mark.parametrize("law", ["pd", "pd_mu", "pdd_half"])
-def test_analysis_of_a_lockstep_bag_equals_the_loop_metrics(
-    ros: Node, tmp_path: Path, law: str
-) -> None:
-    gains = {name.lower(): value for name, value in TABLE3_GAINS[law].items()}
-    controller = {"law": law, "mode": "lockstep", "command_type": "joint_state", **gains}
-    lines = ["fracpd_controller:", "  ros__parameters:", "    use_sim_time: true"]
-    lines += [f"    {k}: {json.dumps(v)}" for k, v in controller.items()]
-    params = tmp_path / "controller.yaml"
-    params.write_text("\n".join(lines) + "\n")
-    # The loop's own record of the run, kept here as loop_monitor_node keeps it.
-    states = StateLog(ros)
-    executor = SingleThreadedExecutor(context=ros.context)
-    executor.add_node(ros)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()
-    publishers = [
-        launch(
-            [node_executable("rotor_sim_node"), "--ros-args", "-p", "mode:=lockstep"],
-            tmp_path / "rotor_sim.log",
-        ),
-        launch(
-            [node_executable("controller_node"), "--ros-args", "--params-file", str(params)],
-            tmp_path / "controller.log",
-        ),
-    ]
-    topics = [STATE_TOPIC, TRAJECTORY_TOPIC]
-    recorder = start_recorder(tmp_path / "bag", "use_sim_time:=true", f"ready_topics:={topics}")
-    try:
-        wait_ready(recorder)
-        goal = ros.create_publisher(JointTrajectory, TRAJECTORY_TOPIC, RELIABLE_1)
-        deadline = time.monotonic() + MATCH_TIMEOUT_S
-        # Sent once, when the controller and the recorder listen and the states reach
-        # this node (trajectory_node sends on its first match, maybe the recorder's).
-        while goal.get_subscription_count() < 2 or not states.messages:
-            assert time.monotonic() < deadline, "the loop did not come up"
-            time.sleep(0.01)
-        goal.publish(paper_goal())
-        while not states.done(RUN_DURATION_S):
-            assert time.monotonic() < deadline + 60.0, "the run did not finish"
-            time.sleep(0.05)
-    finally:
-        for process in publishers:  # stopped first, as fracpd-bringup does
-            process.send_signal(signal.SIGINT)
-            process.wait(timeout=EXIT_TIMEOUT_S)
-        status, stderr = stop(recorder)  # it writes what it still holds, then closes
-        executor.shutdown()
-    assert status == 0, stderr
-    loop = run_metrics(states.record(), paper_trajectory(), RUN_DURATION_S)
-    run = analyze_bag(tmp_path / "bag")
-    assert run.law is Law(law)
-    assert run.motion_source.startswith(TRAJECTORY_TOPIC)
-    assert run.time_s.size == loop.samples, stderr  # the recorder's closing line has its counts
-    np.testing.assert_allclose(
-        list(run.metrics.as_dict().values()), list(loop.metrics.as_dict().values()), rtol=1e-3
+def test_a_duration_from_a_topic_stops_the_recorder_by_itself(ros: Node, tmp_path: Path) -> None:
+    # The span starts with the first message on duration_from; the recorder then says
+    # started / finished <wall s>, takes what it still holds once the publishers stop,
+    # closes the bag and exits 0.
+    joints = ros.create_publisher(JointState, "/joint_states", RELIABLE_1)
+    goal = ros.create_publisher(JointTrajectory, TRAJECTORY_TOPIC, RELIABLE_1)
+    recorder = start_recorder(
+        tmp_path / "bag",
+        f"topics:=['/joint_states', '{TRAJECTORY_TOPIC}']",
+        "duration:=0.5",
+        f"duration_from:={TRAJECTORY_TOPIC}",
     )
+    wait_matched(joints, goal)
+    publish(joints, joint_state, 200)  # 0.1 s or more before the span starts
+    goal.publish(JointTrajectory(joint_names=["axis"]))
+    sent = itertools.count(200)
+    lines, exit_s = record_until_finished(recorder, lambda: joints.publish(joint_state(next(sent))))
+    assert recorder.returncode == 0
+    assert lines[:2] == ["started", lines[1]]
+    assert lines[1].startswith("finished ")
+    assert 0.5 <= float(lines[1].split()[1]) < 0.8  # the span's wall time
+    assert exit_s < 1.0  # quiet topics end the drain at once
+    with BagReader(tmp_path / "bag") as reader:
+        assert reader.info.closed
+        counts = {t: i.message_count for t, i in reader.info.topics.items()}
+    assert counts[TRAJECTORY_TOPIC] == 1
+    assert counts["/joint_states"] == next(sent)  # every state sent, before and after
+
+
+def test_under_sim_time_a_duration_starts_with_the_first_clock(ros: Node, tmp_path: Path) -> None:
+    clock = ros.create_publisher(Clock, "/clock", RELIABLE_1)
+    recorder = start_recorder(
+        tmp_path / "bag", "topics:=['/clock']", "use_sim_time:=true", "duration:=2.0"
+    )
+    wait_matched(clock)
+    ticks = itertools.count(1000)  # sim time starts at 1000 s, 10 ms per tick
+
+    def tick() -> None:
+        message = Clock()
+        message.clock.sec, message.clock.nanosec = divmod(next(ticks) * 10_000_000, 10**9)
+        clock.publish(message)
+
+    lines, _ = record_until_finished(recorder, tick)
+    assert recorder.returncode == 0
+    assert lines[0] == "started"
+    # 2 s of sim time at 10 ms a tick is 200 ticks; at 2 ms of wall time each, about 0.4 s.
+    assert float(lines[1].split()[1]) < 1.5
+    with BagReader(tmp_path / "bag") as reader:
+        assert reader.info.topics["/clock"].message_count >= 200
+
+
+def test_a_bad_duration_is_refused_before_the_bag_is_made(tmp_path: Path) -> None:
+    for params, message in (
+        (("duration:=-1.0",), "parameter duration = -1.0: must be a finite time >= 0 s"),
+        (("duration:=1.0", "duration_from:=/nowhere"), "duration_from = '/nowhere': not in"),
+    ):
+        recorder = start_recorder(tmp_path / "bag", *params)
+        _, stderr = recorder.communicate(timeout=EXIT_TIMEOUT_S)
+        assert recorder.returncode == 1
+        assert message in stderr
+        assert not (tmp_path / "bag").exists()
 
 
 LOAD_RATE_HZ = 1000

@@ -45,23 +45,23 @@ def wait_for(stream: IO[bytes], text: str, timeout_s: float, seen: list[bytes]) 
 
 @pytest.fixture
 def started(tmp_path: Path, domain_id: int) -> Iterator[list[subprocess.Popen[bytes]]]:
-    """The four nodes, each up (it has logged "ready"), in this test's domain."""
+    """The four nodes, each up (it has logged that it is), in this test's domain."""
     assert os.environ["ROS_DOMAIN_ID"] == str(domain_id)
-    argvs = [
-        [executable("rotor_sim_node")],
-        [executable("controller_node")],
-        [executable("trajectory_node")],
-        [executable("loop_monitor_node"), "--ros-args", "-p", f"output:={tmp_path / 'r.json'}"],
+    nodes = [  # each with what it logs once it is up
+        ([executable("rotor_sim_node")], "ready"),
+        ([executable("controller_node")], "ready"),
+        ([executable("trajectory_node")], "ready"),
+        ([executable("recorder_node"), "--ros-args", "-p", f"bag:={tmp_path / 'b'}"], "recording"),
     ]
     processes = [
         subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, bufsize=0)
-        for argv in argvs
+        for argv, _ in nodes
     ]
     try:
-        for process in processes:
+        for process, (_, text) in zip(processes, nodes, strict=True):
             seen: list[bytes] = []
             assert process.stderr is not None
-            assert wait_for(process.stderr, "ready", START_TIMEOUT_S, seen), b"".join(seen)
+            assert wait_for(process.stderr, text, START_TIMEOUT_S, seen), b"".join(seen)
         yield processes
     finally:
         for process in processes:
@@ -100,11 +100,19 @@ def _children_of_domain(domain_id: int) -> list[int]:
 
 
 @pytest.mark.parametrize(
-    ("signum", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"]
+    ("signum", "status", "children", "repeat"),
+    [
+        (signal.SIGINT, 130, 3, False),
+        (signal.SIGTERM, 143, 3, False),
+        (signal.SIGINT, 130, 1, False),
+        (signal.SIGINT, 130, 3, True),
+    ],
+    ids=["SIGINT", "SIGTERM", "SIGINT at start-up", "SIGINT twice"],
 )
 def test_bringup_stops_its_nodes_and_exits_without_a_traceback(
-    domain_id: int, signum: signal.Signals, status: int
+    domain_id: int, signum: signal.Signals, status: int, children: int, *, repeat: bool
 ) -> None:
+    # A signal while the nodes start, or a second one while they are stopped, leaves none.
     bringup = subprocess.Popen(
         [
             executable("fracpd-bringup"),
@@ -124,11 +132,14 @@ def test_bringup_stops_its_nodes_and_exits_without_a_traceback(
         assert bringup.stdout is not None
         assert wait_for(bringup.stdout, "PD ...", START_TIMEOUT_S, seen), b"".join(seen)
         deadline = time.monotonic() + START_TIMEOUT_S
-        while len(_children_of_domain(domain_id)) < 3 and time.monotonic() < deadline:
+        while len(_children_of_domain(domain_id)) < children and time.monotonic() < deadline:
             assert bringup.poll() is None, bringup.communicate()
-            time.sleep(0.1)
-        assert len(_children_of_domain(domain_id)) >= 3  # sim, controller, monitor
+            time.sleep(0.01)
+        assert len(_children_of_domain(domain_id)) >= children  # recorder, sim, controller
         bringup.send_signal(signum)
+        if repeat:
+            time.sleep(0.05)
+            bringup.send_signal(signum)
         _, stderr = bringup.communicate(timeout=STOP_TIMEOUT_S * 2)
     finally:
         if bringup.poll() is None:

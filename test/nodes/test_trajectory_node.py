@@ -9,7 +9,7 @@ from rclpy.parameter import Parameter
 from trajectory_msgs.msg import JointTrajectory
 
 from fracpd_ros.core import TrapezoidalProfile
-from fracpd_ros.core.trajectory import profile_trajectory
+from fracpd_ros.loop.trajectory import profile_trajectory
 from fracpd_ros.nodes import common
 from fracpd_ros.nodes.trajectory_node import TrajectoryNode
 

@@ -2,8 +2,9 @@
 
 import pytest
 
+from fracpd_ros.core import Law
 from fracpd_ros.paper import reference as ref
-from fracpd_ros.paper.tables import Tables, energy_integral, reduction_pct, reproduce
+from fracpd_ros.paper.tables import Tables, energy_integral, gain_row, reduction_pct, reproduce
 
 
 @pytest.fixture(scope="module")
@@ -28,9 +29,11 @@ def test_table2_settling_energy(tables: Tables) -> None:
 def test_table3_gains(tables: Tables) -> None:
     t3 = tables["table3"]
     assert t3["omega_n"] == pytest.approx(15.453, rel=5e-3)
+    symbols = {"pd": ["Kp", "Kd"], "pdd_half": ["Kp", "Kd", "Khd"], "pd_mu": ["Kp", "Kfd", "mu"]}
     for law in ("pd", "pdd_half", "pd_mu"):
-        for name, value in ref.TABLE3_GAINS[law].items():
-            assert t3[law][name] == pytest.approx(value, rel=5e-3), (law, name)
+        printed = gain_row(ref.TABLE3_GAINS[Law(law)])
+        assert list(t3[law]) == list(printed) == symbols[law]
+        assert t3[law] == pytest.approx(printed, rel=5e-3), law
 
 
 # The tolerances per model: relative, for e_max, e_mean, m_max, e_s.

@@ -2,6 +2,7 @@ import io
 import json
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -99,13 +100,35 @@ def test_maps_without_plots_and_bad_options(
     assert maps_main([*argv, "--workers", "1"]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["pd_mu_maps.npz"]
     assert maps_main([*argv, "--phi-step", "0"]) == 2
-    assert "phi step=0.0: must be in (0, 8]" in capsys.readouterr().err
+    assert "--phi-step 0: must be in (0, 8]" in capsys.readouterr().err
     assert maps_main([*argv, "--workers", "0"]) == 2
-    assert "workers=0" in capsys.readouterr().err
+    assert "--workers=0" in capsys.readouterr().err
     blocker = tmp_path / "file"
     blocker.write_text("", encoding="utf-8")
-    assert maps_main(["--out", str(blocker), "--no-plots"]) == 1
-    assert "not a directory" in capsys.readouterr().err
+    assert maps_main(["--out", str(blocker), "--no-plots"]) == 2
+    assert f"--out {blocker}: exists and is not a directory" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("main", "argv", "message"),
+    [
+        (maps_main, ["--mu-step", "3"], "--mu-step 3: must be in (0, 2]"),
+        (maps_main, ["--workers", "0"], "--workers=0: must be an integer >= 1"),
+        (bode_main, ["--sample-time", "-1"], "--sample-time -1: must be finite and > 0"),
+        (bode_main, ["--memory", "0"], "--memory 0: must be an integer >= 1"),
+        (bode_main, ["--kp", "nan"], "--kp nan: must be finite and > 0"),
+    ],
+)
+def test_a_bad_option_is_refused_before_the_output_folder_is_made(
+    main: Callable[[list[str]], int],
+    argv: list[str],
+    message: str,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    assert main(["--out", str(tmp_path / "out"), *argv]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
 
 
 def test_bode_writes_the_summary_and_plots(
@@ -126,7 +149,7 @@ def test_bode_writes_the_summary_and_plots(
     assert (tmp_path / "bode_open_loop.png").exists()
     assert (tmp_path / "bode_controller.png").exists()
     assert bode_main(["--out", str(tmp_path), "--memory", "0", "--no-dts"]) == 2
-    assert "memory=0" in capsys.readouterr().err
+    assert "--memory 0: must be an integer >= 1" in capsys.readouterr().err
 
 
 def test_progress_bar_without_a_terminal_prints_tenths() -> None:

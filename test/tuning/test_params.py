@@ -9,9 +9,10 @@ from rclpy.parameter import Parameter
 from rclpy.utilities import try_shutdown
 
 from fracpd_ros.core import Gains, Tuning
-from fracpd_ros.core.parameters import CONTROLLER_PARAMETERS, controller_gains, defaults
+from fracpd_ros.loop.parameters import CONTROLLER_PARAMETERS, controller_gains, defaults
+from fracpd_ros.topics import CONTROLLER_NODE as NODE_NAME
 from fracpd_ros.tuning import TuningError, node_parameters, params_file_text, write_params_file
-from fracpd_ros.tuning.params import NODE_NAME, summary
+from fracpd_ros.tuning.params import summary
 
 # This module's DDS domains; other test modules use other ranges.
 _DOMAINS = itertools.count(200)

@@ -1,18 +1,18 @@
 import pytest
 from numpy.testing import assert_allclose
 
+from fracpd_ros.aliases import ParameterValue
 from fracpd_ros.core import CoreError, Gains, Law, StepSetPoint, TrapezoidalProfile
-from fracpd_ros.core.parameters import (
+from fracpd_ros.loop.parameters import (
     CONTROLLER_PARAMETERS,
-    MONITOR_PARAMETERS,
     SIMULATOR_PARAMETERS,
     TRAJECTORY_PARAMETERS,
     CommandType,
     Mode,
-    ParameterValue,
     controller_settings,
     defaults,
-    monitor_settings,
+    override_argument,
+    params_file_text,
     simulator_settings,
     trajectory_settings,
 )
@@ -25,8 +25,7 @@ def controller(**changes: ParameterValue) -> dict[str, ParameterValue]:
 
 def test_the_defaults_are_the_paper_set_up() -> None:
     settings = controller_settings(defaults(CONTROLLER_PARAMETERS))
-    table3 = reference.TABLE3_GAINS["pdd_half"]
-    assert settings.config.gains == Gains.pdd_half(table3["Kp"], table3["Kd"], table3["Khd"])
+    assert settings.config.gains == reference.TABLE3_GAINS[Law.PDD_HALF]
     assert settings.config.sample_time_s == 0.006
     assert settings.config.memory == 6
     assert settings.config.friction_kf == 1.45e-3
@@ -37,7 +36,7 @@ def test_the_defaults_are_the_paper_set_up() -> None:
     )
     assert settings.joints == ("rotor",)
     pd_mu = controller_settings(controller(law="pd_mu")).config.gains
-    assert (pd_mu.kfd, pd_mu.mu) == (reference.TABLE3_GAINS["pd_mu"]["Kfd"], 0.8)
+    assert pd_mu == reference.TABLE3_GAINS[Law.PD_MU]
 
 
 def test_each_law_takes_only_its_own_gains() -> None:
@@ -63,8 +62,10 @@ def test_the_dimensionless_form_gives_table_3_eqs_11_to_13() -> None:
             inertia=reference.TUNING_INERTIA_KGM2,
         )
         gains = controller_settings(values).config.gains
-        for name, printed in reference.TABLE3_GAINS[law].items():
-            assert_allclose(getattr(gains, name.lower()), printed, rtol=5e-3)
+        printed = reference.TABLE3_GAINS[law]
+        assert gains.law is printed.law
+        for name in ("kp", *law.info.gains):
+            assert_allclose(getattr(gains, name), getattr(printed, name), rtol=5e-3)
 
 
 @pytest.mark.parametrize(
@@ -128,12 +129,6 @@ def test_trajectory_settings() -> None:
         trajectory_settings(defaults(TRAJECTORY_PARAMETERS) | {"t_fin": 0.0})
 
 
-def test_monitor_settings_need_an_output() -> None:
-    with pytest.raises(CoreError, match="output='': required"):
-        monitor_settings(defaults(MONITOR_PARAMETERS))
-    assert monitor_settings({"output": "x.json", "duration": 1.5}).duration_s == 1.5
-
-
 def test_every_spec_default_is_in_its_range() -> None:
     for specs in (CONTROLLER_PARAMETERS, SIMULATOR_PARAMETERS, TRAJECTORY_PARAMETERS):
         for spec in specs:
@@ -144,7 +139,28 @@ def test_every_spec_default_is_in_its_range() -> None:
 
 
 def test_law_names_are_the_core_laws() -> None:
-    assert {m.value for m in Law} == set(reference.LAWS)
+    assert set(reference.LAWS) == set(Law)
+
+
+@pytest.mark.parametrize(
+    ("value", "text"),
+    [
+        (1e-05, "1.0e-05"),
+        (1e20, "1.0e+20"),
+        (0.25, "0.25"),
+        (3.236e-2, "0.03236"),
+        (6, "6"),
+        (True, "true"),
+        ("pd", "pd"),
+        ("true", "'true'"),
+        ("1.5", "'1.5'"),
+    ],
+)
+def test_values_are_written_as_the_yaml_rcl_reads(value: ParameterValue, text: str) -> None:
+    # A float always carries a dot (1.0e-05), so rcl loads it as a double; a string that
+    # reads as another type is quoted. The params-file and -p use the same writer.
+    assert override_argument("x", value) == f"x:={text}"
+    assert params_file_text("node", {"x": value}) == f"node:\n  ros__parameters:\n    x: {text}\n"
 
 
 def test_trajectory_waits_for_the_configured_number_of_subscribers() -> None:
@@ -153,3 +169,17 @@ def test_trajectory_waits_for_the_configured_number_of_subscribers() -> None:
     assert two.min_subscribers == 2
     with pytest.raises(CoreError, match=r"min_subscribers=0: must be an integer >= 1"):
         trajectory_settings({**defaults(TRAJECTORY_PARAMETERS), "min_subscribers": 0})
+
+
+def test_string_arrays_are_yaml_lists() -> None:
+    assert override_argument("joints", ("a", "b")) == "joints:=[a, b]"
+    text = params_file_text("node", {"joints": ("a", "b")})
+    assert text == "node:\n  ros__parameters:\n    joints:\n    - a\n    - b\n"
+
+
+def test_a_long_value_stays_on_one_line() -> None:
+    # PyYAML folds flow sequences at 80 columns; a -p argument must not be folded.
+    topics = tuple(f"/a/rather/long/topic/name/number_{k}" for k in range(6))
+    argument = override_argument("topics", topics)
+    assert "\n" not in argument
+    assert argument == f"topics:=[{', '.join(topics)}]"

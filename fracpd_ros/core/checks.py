@@ -1,4 +1,4 @@
-"""Argument checks shared by the core: each names the parameter, value and range."""
+"""Argument checks of the core and the loop logic: each names the parameter, value and range."""
 
 from __future__ import annotations
 

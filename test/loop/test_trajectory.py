@@ -1,12 +1,12 @@
 from collections.abc import Sequence
 
 import numpy as np
-import numpy.typing as npt
 import pytest
 from numpy.testing import assert_allclose
 
+from fracpd_ros.aliases import FloatArray
 from fracpd_ros.core import CoreError, StepSetPoint, TrapezoidalProfile
-from fracpd_ros.core.trajectory import (
+from fracpd_ros.loop.trajectory import (
     Interpolation,
     JointTrajectory,
     SetPointState,
@@ -15,7 +15,6 @@ from fracpd_ros.core.trajectory import (
     profile_trajectory,
 )
 
-FloatArray = npt.NDArray[np.float64]
 Floats = tuple[float, ...]
 
 MS = 1_000_000

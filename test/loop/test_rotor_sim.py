@@ -5,7 +5,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from fracpd_ros.core import CoreError, RotorParameters, RotorPlant, RotorState
-from fracpd_ros.core.rotor_sim import RotorSimConfig, RotorSimulator
+from fracpd_ros.loop.rotor_sim import RotorSimConfig, RotorSimulator
 
 J = 1.04e-3
 KV = 1.45e-3

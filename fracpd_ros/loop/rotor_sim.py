@@ -24,9 +24,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fracpd_ros.core import _checks
+from fracpd_ros.core import checks
 from fracpd_ros.core.errors import CoreError
-from fracpd_ros.core.plant import PAPER_TORQUE_LIMIT_NM, RotorParameters, RotorPlant, RotorState
+from fracpd_ros.core.paper_setup import PAPER_TORQUE_LIMIT_NM
+from fracpd_ros.core.plant import RotorParameters, RotorPlant, RotorState
 
 
 @dataclass(frozen=True, slots=True)
@@ -59,13 +60,13 @@ class RotorSimConfig:
 
     def __post_init__(self) -> None:
         """Check every field."""
-        _checks.non_negative("coulomb_friction_nm", self.coulomb_friction_nm)
+        checks.non_negative("coulomb_friction_nm", self.coulomb_friction_nm)
         if not self.torque_limit_nm > 0.0:
             msg = f"torque_limit_nm={self.torque_limit_nm!r}: must be in (0, inf]"
             raise CoreError(msg)
-        _checks.non_negative("encoder_resolution_rad", self.encoder_resolution_rad)
-        _checks.non_negative("velocity_noise_rad_s", self.velocity_noise_rad_s)
-        _checks.count("noise_seed", self.noise_seed, low=0)
+        checks.non_negative("encoder_resolution_rad", self.encoder_resolution_rad)
+        checks.non_negative("velocity_noise_rad_s", self.velocity_noise_rad_s)
+        checks.count("noise_seed", self.noise_seed, low=0)
 
 
 class RotorSimulator:
@@ -89,7 +90,7 @@ class RotorSimulator:
     ) -> None:
         self._config = config
         self._state = RotorState(
-            _checks.finite("position", state.position), _checks.finite("velocity", state.velocity)
+            checks.finite("position", state.position), checks.finite("velocity", state.velocity)
         )
         self._torque = 0.0
         self._rng = np.random.default_rng(config.noise_seed)
@@ -118,14 +119,14 @@ class RotorSimulator:
             The command is not finite; the applied torque is unchanged.
 
         """
-        command = _checks.finite("torque_nm", torque_nm)
+        command = checks.finite("torque_nm", torque_nm)
         limit = self._config.torque_limit_nm
         self._torque = min(max(command, -limit), limit)
         return self._torque
 
     def advance(self, duration_s: float) -> RotorState:
         """Hold the applied torque for ``duration_s`` (> 0) seconds; the new true state."""
-        remaining = _checks.positive("duration_s", duration_s)
+        remaining = checks.positive("duration_s", duration_s)
         coulomb = self._config.coulomb_friction_nm
         state = self._state
         if coulomb == 0.0:

@@ -23,7 +23,7 @@ Which command answers sample k:
 
 from __future__ import annotations
 
-from fracpd_ros.core import _checks
+from fracpd_ros.core import checks
 
 
 class LockstepGate:
@@ -53,9 +53,9 @@ class LockstepGate:
     def __init__(
         self, sample_time_s: float, resend_timeout_s: float, clock_period_s: float = 0.0
     ) -> None:
-        self.sample_time_ns = round(_checks.positive("sample_time_s", sample_time_s) * 1e9)
-        self.resend_timeout_s = _checks.positive("resend_timeout_s", resend_timeout_s)
-        self._clock_period_ns = round(_checks.non_negative("clock_period_s", clock_period_s) * 1e9)
+        self.sample_time_ns = round(checks.positive("sample_time_s", sample_time_s) * 1e9)
+        self.resend_timeout_s = checks.positive("resend_timeout_s", resend_timeout_s)
+        self._clock_period_ns = round(checks.non_negative("clock_period_s", clock_period_s) * 1e9)
         self._last_clock_ns: int | None = None
         self.sample = 0
         """Index k of the sample waiting for its command."""

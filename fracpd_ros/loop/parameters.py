@@ -14,29 +14,41 @@ from dataclasses import dataclass
 from enum import StrEnum
 from typing import TYPE_CHECKING, TypeVar
 
-from fracpd_ros.core import _checks
-from fracpd_ros.core.controller import (
-    PAPER_MEMORY,
-    PAPER_SAMPLE_TIME_S,
-    ControllerConfig,
-    DerivativeSource,
-)
+import yaml
+
+from fracpd_ros.core import checks
+from fracpd_ros.core.controller import ControllerConfig, DerivativeSource
 from fracpd_ros.core.errors import CoreError
-from fracpd_ros.core.gains import Gains, Law, Tuning
-from fracpd_ros.core.plant import (
+from fracpd_ros.core.gains import Gains, Tuning
+from fracpd_ros.core.laws import Law
+from fracpd_ros.core.paper_setup import (
     PAPER_FRICTION_KF,
     PAPER_INERTIA_KGM2,
+    PAPER_MEMORY,
+    PAPER_SAMPLE_TIME_S,
     PAPER_TORQUE_LIMIT_NM,
-    RotorParameters,
+    PAPER_TRAJECTORY,
+    TABLE3_GAINS,
+    TRAJECTORY_TUNINGS,
 )
-from fracpd_ros.core.rotor_sim import RotorSimConfig
+from fracpd_ros.core.plant import RotorParameters
 from fracpd_ros.core.setpoints import StepSetPoint, TrapezoidalProfile
+from fracpd_ros.loop.rotor_sim import RotorSimConfig
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
+    from pathlib import Path
 
-ParameterValue = bool | int | float | str | tuple[str, ...]
+    from fracpd_ros.aliases import ParameterValue
+
 E = TypeVar("E", bound=StrEnum)
+
+# The controller's defaults: Table 3's PDD^{1/2} set (K_fd, μ: its PD^μ set), and the
+# dimensionless sets of Section 6 behind them (ζ, ψ of e″; φ of a′).
+_PDD = TABLE3_GAINS[Law.PDD_HALF]
+_PD_MU = TABLE3_GAINS[Law.PD_MU]
+_E2 = TRAJECTORY_TUNINGS[Law.PDD_HALF]
+_A1 = TRAJECTORY_TUNINGS[Law.PD_MU]
 
 DEFAULT_JOINTS = ("rotor",)
 
@@ -134,16 +146,14 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec(
         "gain_form", GainForm.DIMENSIONAL.value, f"How gains are given: {_choices(GainForm)}."
     ),
-    # Defaults: Table 3's PDD^{1/2} set (K_fd, μ: its PD^μ set), and the
-    # dimensionless sets of Section 6 behind them (ζ, ψ of e″; φ of a′).
-    ParameterSpec("kp", 0.25, "Proportional gain K_p, N·m/rad (> 0; every law).", 0.0, 1e6),
-    ParameterSpec("kd", 3.527e-2, "K_d, N·m·s/rad (pd, pdd_half; dimensional).", 0.0, 1e6),
-    ParameterSpec("khd", 0.127, "K_hd, N·m·s^½/rad (pdd_half; dimensional).", 0.0, 1e6),
-    ParameterSpec("kfd", 0.105, "K_fd, N·m·s^μ/rad (pd_mu; dimensional).", 0.0, 1e6),
-    ParameterSpec("mu", 0.8, "Fractional order μ (pd_mu).", 0.0, 2.0),
-    ParameterSpec("zeta", 1.09, "ζ (Eq. 12; pd, pdd_half; dimensionless form).", 0.0, 1e3),
-    ParameterSpec("psi", 2.0, "ψ (Eq. 13; pdd_half; dimensionless form).", 0.0, 1e3),
-    ParameterSpec("phi", 3.75, "φ (Eq. 11; pd_mu; dimensionless form).", 0.0, 1e3),
+    ParameterSpec("kp", _PDD.kp, "Proportional gain K_p, N·m/rad (> 0; every law).", 0.0, 1e6),
+    ParameterSpec("kd", _PDD.kd, "K_d, N·m·s/rad (pd, pdd_half; dimensional).", 0.0, 1e6),
+    ParameterSpec("khd", _PDD.khd, "K_hd, N·m·s^½/rad (pdd_half; dimensional).", 0.0, 1e6),
+    ParameterSpec("kfd", _PD_MU.kfd, "K_fd, N·m·s^μ/rad (pd_mu; dimensional).", 0.0, 1e6),
+    ParameterSpec("mu", _PD_MU.mu, "Fractional order μ (pd_mu).", 0.0, 2.0),
+    ParameterSpec("zeta", _E2.zeta, "ζ (Eq. 12; pd, pdd_half; dimensionless form).", 0.0, 1e3),
+    ParameterSpec("psi", _E2.psi, "ψ (Eq. 13; pdd_half; dimensionless form).", 0.0, 1e3),
+    ParameterSpec("phi", _A1.phi, "φ (Eq. 11; pd_mu; dimensionless form).", 0.0, 1e3),
     ParameterSpec(
         "inertia",
         PAPER_INERTIA_KGM2,
@@ -233,16 +243,23 @@ TRAJECTORY_PARAMETERS: tuple[ParameterSpec, ...] = (
     ),
     ParameterSpec(
         "alpha",
-        0.2,
+        PAPER_TRAJECTORY.alpha,
         "Trapezoid: fraction of t_fin spent accelerating, in (0, 0.5).",
         0.0,
         0.5,
         read_only=True,
     ),
-    ParameterSpec("t_fin", 1.0, "Trapezoid: duration t_fin, s (> 0).", 0.0, 1e6, read_only=True),
+    ParameterSpec(
+        "t_fin",
+        PAPER_TRAJECTORY.duration_s,
+        "Trapezoid: duration t_fin, s (> 0).",
+        0.0,
+        1e6,
+        read_only=True,
+    ),
     ParameterSpec(
         "theta_r",
-        80.0,
+        PAPER_TRAJECTORY.displacement_rad,
         "Total rotation θ_r (trapezoid) or step height, rad.",
         -1e9,
         1e9,
@@ -289,7 +306,7 @@ def _float(values: Mapping[str, ParameterValue], name: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         msg = f"{name}={value!r}: must be a number"
         raise CoreError(msg)
-    return _checks.finite(name, value)
+    return checks.finite(name, value)
 
 
 def _int(values: Mapping[str, ParameterValue], name: str) -> int:
@@ -323,11 +340,11 @@ def _joints(values: Mapping[str, ParameterValue]) -> tuple[str, ...]:
 
 
 def _positive(values: Mapping[str, ParameterValue], name: str) -> float:
-    return _checks.positive(name, _float(values, name))
+    return checks.positive(name, _float(values, name))
 
 
 def _non_negative(values: Mapping[str, ParameterValue], name: str) -> float:
-    return _checks.non_negative(name, _float(values, name))
+    return checks.non_negative(name, _float(values, name))
 
 
 @dataclass(frozen=True, slots=True)
@@ -353,20 +370,11 @@ def controller_gains(values: Mapping[str, ParameterValue]) -> Gains:
     """
     law = _choice(values, "law", Law)
     kp = _float(values, "kp")
-    mu = _float(values, "mu") if law is Law.PD_MU else 1.0
     if _choice(values, "gain_form", GainForm) is GainForm.DIMENSIONLESS:
         inertia = _positive(values, "inertia")
-        tuning = {
-            Law.PD: lambda: Tuning.pd(_float(values, "zeta")),
-            Law.PD_MU: lambda: Tuning.pd_mu(mu, _float(values, "phi")),
-            Law.PDD_HALF: lambda: Tuning.pdd_half(_float(values, "zeta"), _float(values, "psi")),
-        }[law]()
-        return tuning.gains(kp, inertia)
-    if law is Law.PD:
-        return Gains.pd(kp, _float(values, "kd"))
-    if law is Law.PD_MU:
-        return Gains.pd_mu(kp, _float(values, "kfd"), mu)
-    return Gains.pdd_half(kp, _float(values, "kd"), _float(values, "khd"))
+        own = {name: _float(values, name) for name in law.info.dimensionless}
+        return Tuning(law, **own).gains(kp, inertia)
+    return Gains(law, kp, **{name: _float(values, name) for name in law.info.gains})
 
 
 def controller_settings(values: Mapping[str, ParameterValue]) -> ControllerSettings:
@@ -382,7 +390,7 @@ def controller_settings(values: Mapping[str, ParameterValue]) -> ControllerSetti
     config = ControllerConfig(
         controller_gains(values),
         sample_time_s=_positive(values, "sample_time"),
-        memory=_checks.count("memory", _int(values, "memory")),
+        memory=checks.count("memory", _int(values, "memory")),
         friction_kf=_non_negative(values, "friction_compensation"),
         effort_limit=_positive(values, "effort_limit"),
         derivative_source=_choice(values, "derivative_source", DerivativeSource),
@@ -393,7 +401,7 @@ def controller_settings(values: Mapping[str, ParameterValue]) -> ControllerSetti
         command_type=_choice(values, "command_type", CommandType),
         config=config,
         state_timeout_s=_positive(values, "state_timeout"),
-        transfer_samples=_checks.count(
+        transfer_samples=checks.count(
             "retune_transfer_samples", _int(values, "retune_transfer_samples"), low=0
         ),
     )
@@ -423,7 +431,7 @@ def simulator_settings(values: Mapping[str, ParameterValue]) -> SimulatorSetting
         torque_limit_nm=_positive(values, "torque_limit"),
         encoder_resolution_rad=_non_negative(values, "encoder_resolution"),
         velocity_noise_rad_s=_non_negative(values, "velocity_noise"),
-        noise_seed=_checks.count("noise_seed", _int(values, "noise_seed"), low=0),
+        noise_seed=checks.count("noise_seed", _int(values, "noise_seed"), low=0),
     )
     return SimulatorSettings(
         joints=_joints(values),
@@ -465,8 +473,26 @@ def trajectory_settings(values: Mapping[str, ParameterValue]) -> TrajectorySetti
         setpoint,
         _non_negative(values, "start_delay"),
         exit_after_send=_value(values, "exit_after_send") is True,
-        min_subscribers=_checks.count("min_subscribers", _int(values, "min_subscribers")),
+        min_subscribers=checks.count("min_subscribers", _int(values, "min_subscribers")),
     )
+
+
+def check_range(specs: tuple[ParameterSpec, ...], name: str, value: float) -> float:
+    """``value`` if it is within the range parameter ``name`` declares (rclpy enforces it).
+
+    Raises
+    ------
+    CoreError
+        ``name`` is not among ``specs``, or ``value`` is outside its range.
+
+    """
+    spec = next((s for s in specs if s.name == name), None)
+    if spec is None:
+        msg = f"{name}: no such parameter"
+        raise CoreError(msg)
+    if spec.low is None or spec.high is None:
+        return checks.finite(name, value)
+    return checks.in_range(name, value, spec.low, spec.high)
 
 
 def defaults(specs: tuple[ParameterSpec, ...]) -> dict[str, ParameterValue]:
@@ -474,24 +500,28 @@ def defaults(specs: tuple[ParameterSpec, ...]) -> dict[str, ParameterValue]:
     return {spec.name: spec.default for spec in specs}
 
 
-MONITOR_PARAMETERS: tuple[ParameterSpec, ...] = (
-    ParameterSpec("output", "", "JSON file to write the run to (required).", read_only=True),
-    ParameterSpec("duration", 1.5, "Trajectory time to record, s (> 0).", 0.0, 1e6, read_only=True),
-)
+def _plain(value: ParameterValue) -> bool | int | float | str | list[str]:
+    return list(value) if isinstance(value, tuple) else value
 
 
-@dataclass(frozen=True, slots=True)
-class MonitorSettings:
-    """Everything ``loop_monitor_node``'s parameters define, validated."""
+def params_file_text(node: str, values: Mapping[str, ParameterValue]) -> str:
+    """A ROS 2 params-file (``--ros-args --params-file``) that gives ``node`` these ``values``.
 
-    output: str
-    duration_s: float
+    YAML 1.1 as rcl's parser reads it (PyYAML's emitter): every float carries a
+    ``.`` (``1.0e-05``), so it loads as a double; a string that would read as
+    another type is quoted; string arrays are lists.
+    """
+    document = {node: {"ros__parameters": {name: _plain(v) for name, v in values.items()}}}
+    return yaml.safe_dump(document, default_flow_style=False, sort_keys=False, allow_unicode=True)
 
 
-def monitor_settings(values: Mapping[str, ParameterValue]) -> MonitorSettings:
-    """Validate the monitor's parameters (names as :data:`MONITOR_PARAMETERS`)."""
-    output = _value(values, "output")
-    if not isinstance(output, str) or not output:
-        msg = f"output={output!r}: required, the JSON file to write"
-        raise CoreError(msg)
-    return MonitorSettings(output, _positive(values, "duration"))
+def override_argument(name: str, value: ParameterValue) -> str:
+    """``name:=value`` for ``--ros-args -p``, the value written as in :func:`params_file_text`."""
+    text = yaml.safe_dump(_plain(value), default_flow_style=True, allow_unicode=True, width=2**31)
+    return f"{name}:={text.removesuffix(chr(10)).removesuffix(chr(10) + '...')}"
+
+
+def write_params_file(path: Path, node: str, values: Mapping[str, ParameterValue]) -> Path:
+    """Write :func:`params_file_text` to ``path`` (UTF-8); the path."""
+    path.write_text(params_file_text(node, values), encoding="utf-8")
+    return path

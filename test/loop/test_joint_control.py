@@ -5,12 +5,10 @@ import pytest
 from numpy.testing import assert_allclose
 
 from fracpd_ros.core import ControllerConfig, CoreError, FractionalController, Gains
-from fracpd_ros.core.joint_control import (
+from fracpd_ros.loop.joint_control import (
     ControllerBank,
     DeadlineMonitor,
-    Health,
     JointStateBuffer,
-    Severity,
     checked_efforts,
 )
 
@@ -101,19 +99,3 @@ def test_the_deadline_monitor_counts_skipped_periods_and_early_runs() -> None:
     assert missed == [0, 0, 0, 1, 0, 0, 0]
     assert (monitor.runs, monitor.missed, monitor.early) == (7, 1, 1)
     assert monitor.max_lateness_s == pytest.approx(0.001)
-
-
-def test_health_level_is_the_worst_new_event_or_standing_condition() -> None:
-    health = Health({"rejected": Severity.WARN, "failed": Severity.ERROR, "ticks": Severity.OK})
-    health.count("ticks", amount=100)
-    assert health.report().level is Severity.OK
-    health.count("rejected", "points[1].time_from_start")
-    report = health.report()
-    assert report.level is Severity.WARN
-    assert "1 rejected (points[1].time_from_start)" in report.message
-    assert ("rejected", "1") in report.values
-    assert health.report().level is Severity.OK  # nothing new since the last report
-    health.condition("watchdog", Severity.ERROR, "no joint state")
-    assert health.report().level is Severity.ERROR
-    health.condition("watchdog", Severity.ERROR)
-    assert health.report().message == "ok"

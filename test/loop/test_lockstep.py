@@ -1,7 +1,7 @@
 import pytest
 
 from fracpd_ros.core import CoreError
-from fracpd_ros.core.lockstep import LockstepGate
+from fracpd_ros.loop.lockstep import LockstepGate
 
 
 def test_samples_are_stamped_on_the_grid_and_matched_exactly() -> None:

@@ -10,22 +10,19 @@ with a per-joint watchdog, and :class:`DeadlineMonitor` counts missed periods.
 from __future__ import annotations
 
 import math
-from enum import IntEnum
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
-import numpy.typing as npt
 
-from fracpd_ros.core import _checks
+from fracpd_ros.core import checks
 from fracpd_ros.core.controller import ControllerConfig, ControlOutput, FractionalController
 from fracpd_ros.core.errors import CoreError
 
 if TYPE_CHECKING:
-    from collections.abc import Mapping, Sequence
+    from collections.abc import Sequence
 
-FloatArray = npt.NDArray[np.float64]
-BoolArray = npt.NDArray[np.bool_]
-IntArray = npt.NDArray[np.int64]
+    from fracpd_ros.aliases import BoolArray, FloatArray, IntArray
+
 
 NEVER_NS = -(2**62)
 """Receipt time of a joint that has never had a state (older than any timeout)."""
@@ -253,7 +250,7 @@ class DeadlineMonitor:
     )
 
     def __init__(self, period_s: float) -> None:
-        self._period_ns = round(_checks.positive("period_s", period_s) * 1e9)
+        self._period_ns = round(checks.positive("period_s", period_s) * 1e9)
         self._origin_ns: int | None = None
         self._last_slot = 0
         self.runs = 0
@@ -282,76 +279,3 @@ class DeadlineMonitor:
         lateness = (elapsed - slot * self._period_ns) / 1e9
         self.max_lateness_s = max(self.max_lateness_s, lateness)
         return skipped
-
-
-class Severity(IntEnum):
-    """Diagnostic level (the values of diagnostic_msgs/DiagnosticStatus)."""
-
-    OK = 0
-    WARN = 1
-    ERROR = 2
-
-
-class HealthReport(NamedTuple):
-    """One diagnostic status: level, one-line message, and key/value details."""
-
-    level: Severity
-    message: str
-    values: tuple[tuple[str, str], ...]
-
-
-class Health:
-    """Event counters and standing conditions summarised once per reporting period.
-
-    A counter that increased since the previous :meth:`report` raises the level
-    to its severity for that report; an active condition (e.g. stale feedback)
-    raises it for as long as it lasts. Totals are reported every time.
-
-    Parameters
-    ----------
-    severities : mapping of str to Severity
-        The counters and the level each one's increase means.
-
-    """
-
-    __slots__ = ("_conditions", "_reasons", "_reported", "_severities", "totals")
-
-    def __init__(self, severities: Mapping[str, Severity]) -> None:
-        self._severities = dict(severities)
-        self.totals = dict.fromkeys(self._severities, 0)
-        """Counts since start-up."""
-        self._reported = dict(self.totals)
-        self._reasons: dict[str, str] = {}
-        self._conditions: dict[str, tuple[Severity, str]] = {}
-
-    def count(self, name: str, reason: str = "", amount: int = 1) -> None:
-        """Add ``amount`` events to counter ``name``; ``reason`` is kept as its last cause."""
-        self.totals[name] += amount
-        if reason:
-            self._reasons[name] = reason
-
-    def condition(self, name: str, severity: Severity, text: str = "") -> None:
-        """Set a standing condition (an empty ``text`` clears it)."""
-        if text:
-            self._conditions[name] = (severity, text)
-        else:
-            self._conditions.pop(name, None)
-
-    def report(self) -> HealthReport:
-        """The level and message for this period; starts the next period."""
-        level = Severity.OK
-        parts = []
-        for severity, text in self._conditions.values():
-            level = max(level, severity)
-            parts.append(text)
-        for name, total in self.totals.items():
-            new = total - self._reported[name]
-            if new > 0 and self._severities[name] > Severity.OK:
-                level = max(level, self._severities[name])
-                reason = self._reasons.get(name)
-                parts.append(f"{new} {name.replace('_', ' ')}" + (f" ({reason})" if reason else ""))
-        self._reported = dict(self.totals)
-        values = tuple((name, str(total)) for name, total in self.totals.items()) + tuple(
-            (f"last {name.replace('_', ' ')}", reason) for name, reason in self._reasons.items()
-        )
-        return HealthReport(level, "; ".join(parts) or "ok", values)

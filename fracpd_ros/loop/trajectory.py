@@ -47,8 +47,8 @@ from fracpd_ros.core.setpoints import StepSetPoint, TrapezoidalProfile
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
-FloatArray = npt.NDArray[np.float64]
-IntArray = npt.NDArray[np.int64]
+    from fracpd_ros.aliases import FloatArray, IntArray
+
 
 NS_PER_S = 1_000_000_000
 _COEFFICIENTS = 6
